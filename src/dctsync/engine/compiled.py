@@ -20,6 +20,8 @@ from dctsync.engine.model import (
     N_CONTEXT,
     N_GUARDS,
     N_STATE,
+    OMEGA,
+    P_SLEEVE_SPEED,
     guards,
     observe,
     rhs,
@@ -72,10 +74,13 @@ def _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error):
 
 
 @numba.njit(cache=True)
-def _error_norm(y, y_new, error, rtol, atol):
+def _error_norm(y, y_new, error, rtol, atol, sleeve):
     total = 0.0
     for i in range(N_STATE):
-        scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+        if i == OMEGA:
+            scale = atol[i] + rtol * max(abs(y[i] - sleeve), abs(y_new[i] - sleeve))
+        else:
+            scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
         total += (error[i] / scale) ** 2
     return np.sqrt(total / N_STATE)
 
@@ -174,7 +179,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             f_start[i] = k[0, i]
         while True:
             drag_new = _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error)
-            norm = _error_norm(y, y_new, error, rtol, atol)
+            norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED])
             if norm <= 1.0:
                 break
             if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
