@@ -20,12 +20,14 @@ from dctsync.engine.model import (
     N_CONTEXT,
     N_GUARDS,
     N_STATE,
+    SPEED_MATCHING,
     guards,
     observe,
     rhs,
     start,
     transition,
 )
+from dctsync.engine.quadrature import speed_matching
 
 EVENT_TIME_TOLERANCE = 1e-12  # [s]
 MAX_STEPS = 200_000
@@ -245,6 +247,11 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         if nxt < 0:
             return -nxt, C, y, times, states, phases, n_records
         phase = nxt
+        if phase == SPEED_MATCHING:  # by quadrature in the speed where it applies, else by the steps below
+            phase, t, n_records = speed_matching(t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
+                                                 record, times, states, phases, n_records)
+            if phase < 0:
+                return -phase, C, y, times, states, phases, n_records
         drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k[0])
         h = min(h, 1e-4)
     C[C_END_TIME] = t

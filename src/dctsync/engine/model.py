@@ -265,20 +265,23 @@ def cone_and_index(phase, P, C, fraction):
 
 @numba.njit(cache=True)
 def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, out):
-    """Time derivative of the state in ``phase``; returns the net drag [N m]."""
+    """Time derivative of the state in ``phase``; returns the net drag [N m] (0 in engagement travel)."""
     slip = y[OMEGA] - P[P_SLEEVE_SPEED]
     for i in range(N_STATE):
         out[i] = 0.0
     out[THETA] = slip
     fraction = force_fraction(t, P)
     force = P[P_FORCE] * fraction
-    cone, _ = cone_and_index(phase, P, C, fraction)
-    drag = drag_torque(y[OMEGA], cone, phase_film(phase), P, kind, dk, dc, params, on_idler, target_cone, scratch)
-    if phase == FREE_TRAVEL or phase == TO_DOG or phase == ENGAGEMENT:
+    if phase == ENGAGEMENT:  # the gear is locked to the sleeve: the drag acts on nothing the state holds
         out[X] = y[V]
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
-        if phase != ENGAGEMENT:
-            out[OMEGA] = drag / P[P_INERTIA]
+        return 0.0
+    cone, _ = cone_and_index(phase, P, C, fraction)
+    drag = drag_torque(y[OMEGA], cone, phase_film(phase), P, kind, dk, dc, params, on_idler, target_cone, scratch)
+    if phase == FREE_TRAVEL or phase == TO_DOG:
+        out[X] = y[V]
+        out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
+        out[OMEGA] = drag / P[P_INERTIA]
     elif phase == RING_ROTATION:
         out[X] = y[V]
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]

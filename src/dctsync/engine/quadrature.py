@@ -1,0 +1,375 @@
+"""Speed matching (phase III) by adaptive quadrature in the gear's speed (issue 11, item 2).
+
+In phase III the sleeve stands still on the ring chamfers and, with a force fraction ``f`` that is
+constant over the phase, the torque on the gear, ``N(ω) = T_C + T_D(ω)`` with ``T_C`` the cone torque
+of :func:`dctsync.engine.model.cone_and_index` and ``T_D`` the drag of
+:func:`dctsync.engine.model.drag_torque`, depends on its speed alone: the speed is a one-dimensional
+autonomous motion ``I dω/dt = N(ω)``. Its time is then a quadrature, ``dt = I dω / N(ω)``, from the
+entry speed to the sleeve's (synchronism), and so is every other state the model integrates in III:
+
+- ``θ = ∫ slip dt``, the angle of the gear relative to the sleeve [rad];
+- the cone work ``∫ T_C,0 f |slip| dt`` [J], ``∫ T_D dt`` [N m s] and ``∫ slip T_D dt`` [J];
+
+all five as ``∫ g(ω) I / N(ω) dω`` sharing each drag evaluation. The integrals are adaptive
+Gauss–Kronrod 7/15 over panels whose edges are the drag's kinks that the drag table lists cheaply
+(every term's zero slip, the bearings' ramp edge and Harris threshold, the windage transition, the
+mesh's sign at standstill: :func:`dctsync.reflection.drag_kinks`); the clutch's branch changes are
+left to the subdivision. Where the quadrature cannot go, the phase is integrated by the ODE as
+before (:func:`speed_matching` returns it untouched): a force that changes over the phase (a ramp
+still rising, a table that changes, any first-order law), the time limit reached inside the phase, a
+net torque toward synchronism near zero somewhere (a stall or near-stall: the ODE's own stall test
+decides), or no convergence. At the located event the state is set exactly as the ODE's would be
+there, and the model's own :func:`~dctsync.engine.model.observe` and
+:func:`~dctsync.engine.model.transition` end the phase (unblocking test, peak drag), so the exit is
+the model's code.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from dctsync.engine.model import (
+    C_CONE_DIRECTION,
+    C_GUARD_OFFSET,
+    CONSTANT_FORCE,
+    DRAG_INT,
+    N_GUARDS,
+    N_STATE,
+    OMEGA,
+    P_CONE,
+    P_INERTIA,
+    P_PROFILE,
+    P_SLEEVE_SPEED,
+    P_TABLE_FRACTIONS,
+    P_TABLE_POINTS,
+    P_TABLE_TIMES,
+    P_TIME_LIMIT,
+    RAMP_FORCE,
+    SLIP_DRAG_INT,
+    SPEED_MATCHING,
+    STALL_FRACTION,
+    TABLE_FORCE,
+    THETA,
+    WORK,
+    cone_and_index,
+    drag_torque,
+    force_fraction,
+    observe,
+    rhs,
+    transition,
+)
+from dctsync.reflection import _CODE, _COEFFICIENTS, _DC, _DK, BEARING_TERM, CLUTCH_TERM, WINDAGE_TERM
+
+#: Relative tolerance of each panel's Gauss–Kronrod error estimate ``|K15 - G7|``, against the
+#: integral of the integrand's magnitude over the whole phase shared out by panel width. ``|K15 - G7|``
+#: is the error of the 7-point rule; the 15-point result kept is far more accurate on smooth panels.
+PANEL_TOLERANCE = 1e-10
+#: Most panels evaluated in one phase before giving up (then the ODE integrates it).
+MAX_PANELS = 200
+#: Quadratures: time, θ, cone work, ∫ drag dt, ∫ slip drag dt.
+N_INTEGRALS = 5
+#: Trace rows at least recorded over phase III by the quadrature (``record``): the accepted panels
+#: are split for the trace only, so a recorded run has the same result as a summary one.
+TRACE_ROWS = 48
+#: A phase whose end the quadrature puts within this fraction of its duration before the time limit
+#: is left to the ODE, which decides between the limit and synchronism itself.
+TIME_LIMIT_MARGIN = 1e-8
+
+# Gauss–Kronrod 7/15 on [-1, 1]: the Kronrod nodes x[0] (centre) .. x[7], x odd-indexed being the Gauss ones.
+_XK = np.array([0.0, 0.207784955007898467600689403773245, 0.405845151377397166906606412076961,
+                0.586087235467691130294144845693013, 0.741531185599394439863864773280788,
+                0.864864423359769072789712788640926, 0.949107912342758524526189684047851,
+                0.991455371120812639206854697526329])
+_WK = np.array([0.209482141084727828012999174891714, 0.204432940075298892414161999234649,
+                0.190350578064785409913256402421014, 0.169004726639267902826583426598550,
+                0.140653259715525918745189590510238, 0.104790010322250183839876322541518,
+                0.063092092629978553290700663189204, 0.022935322010529224963732008058970])
+# Gauss 7-point weights of the centre and of the Kronrod nodes 2, 4, 6.
+_WG = np.array([0.417959183673469387755102040816327, 0.381830050505118944950369775488975,
+                0.279705391489276667901467771423780, 0.129484966168869693270611432679082])
+
+
+@numba.njit(cache=True)
+def constant_force_from(t, P):
+    """Whether the force fraction stays at its value of time ``t`` [s] for the rest of the run.
+
+    The constant law; a ramp whose rise has ended; a table whose later points all hold the fraction of
+    ``t``. Never the first-order law, which tends to 1 without reaching it.
+    """
+    profile = P[P_PROFILE]
+    if profile == CONSTANT_FORCE:
+        return True
+    fraction = force_fraction(t, P)
+    if profile == RAMP_FORCE:
+        return fraction == 1.0
+    if profile == TABLE_FORCE:
+        for k in range(int(P[P_TABLE_POINTS])):
+            if P[P_TABLE_TIMES + k] > t and P[P_TABLE_FRACTIONS + k] != fraction:
+                return False
+        return True
+    return False
+
+
+@numba.njit(cache=True)
+def _add_edge(speed, low, high, edges, count):
+    """Append ``speed`` to ``edges`` if strictly inside ``(low, high)`` and there is room."""
+    if low < speed < high and count < edges.shape[0]:
+        edges[count] = speed
+        count += 1
+    return count
+
+
+@numba.njit(cache=True)
+def panel_edges(low, high, n_elements, params, edges):
+    """Fill ``edges`` with ``low``, the drag's kinks inside ``(low, high)`` in order, and ``high``.
+
+    The kinks are those of :func:`dctsync.reflection.drag_kinks` that the folded terms of the drag
+    table give without a search: each term's zero slip, a bearing term's Harris threshold and ramp
+    edge, a windage term's transition, and the target speed 0 (the mesh loss's sign); the clutch's
+    branch changes are left to the adaptive subdivision. A bare element table (no terms) gives none
+    but 0. Returns the number of edges written [-].
+    """
+    edges[0] = low
+    count = _add_edge(0.0, low, high, edges, 1)
+    a = _COEFFICIENTS
+    for r in range(n_elements, params.shape[0]):
+        code = params[r, _CODE]
+        k, c = params[r, _DK], params[r, _DC]
+        if k == 0.0 or not (code == BEARING_TERM or code == WINDAGE_TERM or code == CLUTCH_TERM):
+            continue
+        count = _add_edge(-c / k, low, high, edges, count)
+        for sign in (1.0, -1.0):
+            if code == BEARING_TERM:
+                count = _add_edge((sign * params[r, a + 3] - c) / k, low, high, edges, count)
+                count = _add_edge((sign * params[r, a + 4] - c) / k, low, high, edges, count)
+            elif code == WINDAGE_TERM:
+                count = _add_edge((sign * params[r, a] - c) / k, low, high, edges, count)
+    for i in range(2, count):  # insertion sort of the interior edges
+        value = edges[i]
+        j = i - 1
+        while j >= 1 and edges[j] > value:
+            edges[j + 1] = edges[j]
+            j -= 1
+        edges[j + 1] = value
+    unique = 1
+    for i in range(1, count):
+        if edges[i] > edges[unique - 1]:
+            edges[unique] = edges[i]
+            unique += 1
+    if unique < edges.shape[0]:
+        edges[unique] = high
+        unique += 1
+    return unique
+
+
+@numba.njit(cache=True, inline="always")
+def _integrands(omega, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, out, row):
+    """The five integrands ``g(ω) I / N(ω)`` at ``omega`` into ``out[row, :5]``; returns the net torque
+    toward synchronism ``direction N(ω)`` [N m] (the drag evaluated once, as in the model's rhs)."""
+    drag = drag_torque(omega, cone, False, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+    net = cone + drag
+    slip = omega - P[P_SLEEVE_SPEED]
+    dt = P[P_INERTIA] / net
+    out[row, 0] = dt
+    out[row, 1] = slip * dt
+    out[row, 2] = P[P_CONE] * fraction * abs(slip) * dt
+    out[row, 3] = drag * dt
+    out[row, 4] = slip * drag * dt
+    return -net if cone < 0.0 else net
+
+
+@numba.njit(cache=True)
+def _panel(a, b, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, result, slot):
+    """Gauss–Kronrod 7/15 of the five integrands over ``[a, b]`` (``b < a`` allowed) [rad/s].
+
+    ``result[slot]``: the Kronrod sums (0..4), ``|K15 - G7|`` (5..9), the Kronrod sums of the
+    magnitudes (10..14). Returns the least net torque toward synchronism at the nodes [N m]
+    (not positive or not finite: the quadrature cannot go on).
+    """
+    centre = 0.5 * (a + b)
+    half = 0.5 * (b - a)
+    least = _integrands(centre, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, 0)
+    for i in range(1, 8):
+        offset = half * _XK[i]
+        least = min(least, _integrands(centre - offset, cone, fraction, P, kind, dk, dc, params, on_idler,
+                                       target_cone, scratch, nodes, 2 * i - 1))
+        least = min(least, _integrands(centre + offset, cone, fraction, P, kind, dk, dc, params, on_idler,
+                                       target_cone, scratch, nodes, 2 * i))
+    for j in range(N_INTEGRALS):
+        kronrod = _WK[0] * nodes[0, j]
+        magnitude = _WK[0] * abs(nodes[0, j])
+        gauss = _WG[0] * nodes[0, j]
+        for i in range(1, 8):
+            pair = nodes[2 * i - 1, j] + nodes[2 * i, j]
+            kronrod += _WK[i] * pair
+            magnitude += _WK[i] * (abs(nodes[2 * i - 1, j]) + abs(nodes[2 * i, j]))
+            if i % 2 == 0:
+                gauss += _WG[i // 2] * pair
+        result[slot, j] = half * kronrod
+        result[slot, N_INTEGRALS + j] = abs(half * (kronrod - gauss))
+        result[slot, 2 * N_INTEGRALS + j] = abs(half) * magnitude
+    return least
+
+
+@numba.njit(cache=True)
+def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch,
+               totals, accepted):
+    """Adaptive Gauss–Kronrod of the five integrals from ``omega_start`` to ``omega_end`` into ``totals``.
+
+    The accepted panels' ends, in order from ``omega_start``, go to ``accepted`` (their count is
+    returned). Returns -1 where it cannot: a net torque toward synchronism at a node below
+    ``STALL_FRACTION`` of the cone torque, a non-finite value, or more than ``MAX_PANELS`` panels.
+    """
+    low, high = min(omega_start, omega_end), max(omega_start, omega_end)
+    edges = np.empty(128)
+    n_edges = panel_edges(low, high, kind.shape[0], params, edges)
+    nodes = np.empty((15, N_INTEGRALS))
+    # a stack of evaluated panels, the next one in speed order on top
+    size = MAX_PANELS + 2
+    stack_a = np.empty(size)
+    stack_b = np.empty(size)
+    stack = np.empty((size, 3 * N_INTEGRALS))
+    floor = STALL_FRACTION * abs(cone)
+    scale = np.zeros(N_INTEGRALS)
+    evaluated = 0
+    top = 0
+    rising = omega_end > omega_start
+    for p in range(n_edges - 2, -1, -1):  # panel p in the order of travel; pushed from the far end
+        if rising:
+            a, b = edges[p], edges[p + 1]
+        else:
+            a, b = edges[n_edges - 1 - p], edges[n_edges - 2 - p]
+        stack_a[top], stack_b[top] = a, b
+        least = _panel(a, b, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, stack,
+                       top)
+        evaluated += 1
+        if not least > floor:
+            return -1
+        for j in range(N_INTEGRALS):
+            scale[j] += stack[top, 2 * N_INTEGRALS + j]
+        top += 1
+    span = high - low
+    for j in range(N_INTEGRALS):
+        totals[j] = 0.0
+    n_accepted = 0
+    while top > 0:
+        top -= 1
+        a, b = stack_a[top], stack_b[top]
+        share = abs(b - a) / span
+        converged = True
+        for j in range(N_INTEGRALS):
+            if not stack[top, N_INTEGRALS + j] <= PANEL_TOLERANCE * scale[j] * share:
+                converged = False
+        if converged:
+            for j in range(N_INTEGRALS):
+                totals[j] += stack[top, j]
+            accepted[n_accepted] = b
+            n_accepted += 1
+            continue
+        if evaluated + 2 > MAX_PANELS:
+            return -1
+        middle = 0.5 * (a + b)
+        for lo, hi in ((middle, b), (a, middle)):  # the far half first: the near one ends on top
+            stack_a[top], stack_b[top] = lo, hi
+            least = _panel(lo, hi, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes,
+                           stack, top)
+            evaluated += 1
+            if not least > floor:
+                return -1
+            top += 1
+    return n_accepted
+
+
+@numba.njit(cache=True)
+def _record_row(t, y, times, states, phases, n_records):
+    if n_records < times.shape[0]:
+        times[n_records] = t
+        for i in range(N_STATE):
+            states[n_records, i] = y[i]
+        phases[n_records] = SPEED_MATCHING
+        n_records += 1
+    return n_records
+
+
+@numba.njit(cache=True)
+def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, kind, dk, dc, params, on_idler,
+                  target_cone, scratch, times, states, phases, n_records):
+    """Trace rows over phase III from its entry ``(t, y)``: the accepted panels, each split into equal
+    parts with one Gauss–Kronrod rule each, so that at least ``TRACE_ROWS`` rows are written (extra
+    drag evaluations for the trace only: the phase's result is the quadrature's)."""
+    parts = max(1, -(-TRACE_ROWS // max(n_accepted, 1)))
+    nodes = np.empty((15, N_INTEGRALS))
+    result = np.empty((1, 3 * N_INTEGRALS))
+    row = y.copy()
+    n_records = _record_row(t, row, times, states, phases, n_records)
+    time = t
+    a = omega_start
+    for p in range(n_accepted):
+        b = accepted[p]
+        for part in range(parts):
+            lo = a + (b - a) * part / parts
+            hi = b if part == parts - 1 else a + (b - a) * (part + 1) / parts
+            _panel(lo, hi, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, result, 0)
+            time += result[0, 0]
+            row[OMEGA] = hi
+            row[THETA] += result[0, 1]
+            row[WORK] += result[0, 2]
+            row[DRAG_INT] += result[0, 3]
+            row[SLIP_DRAG_INT] += result[0, 4]
+            if not (p == n_accepted - 1 and part == parts - 1):  # the exit row is the event's own
+                n_records = _record_row(time, row, times, states, phases, n_records)
+        a = b
+    return n_records
+
+
+@numba.njit(cache=True)
+def speed_matching(t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, record, times, states, phases,
+                   n_records):
+    """Phase III from its entry at ``(t, y)`` by quadrature in ω, and its exit transition.
+
+    Returns ``(next phase or minus an outcome, time [s], trace rows)``. Where the quadrature does not
+    apply (see the module) it returns ``(SPEED_MATCHING, t, n_records)`` with nothing changed, and the
+    caller integrates the phase. Else the state at synchronism is the ODE's at its located guard
+    (ω at the sleeve speed, θ and the integrals advanced, the sleeve at rest on the chamfers), and the
+    model observes it and takes the transition; with ``record`` the phase's rows go to the trace.
+    """
+    omega_start = y[OMEGA]
+    omega_end = P[P_SLEEVE_SPEED]
+    if omega_start == omega_end or not constant_force_from(t, P):
+        return SPEED_MATCHING, t, n_records
+    for i in range(N_GUARDS):  # a guard armed at the entry: left to the ODE
+        if C[C_GUARD_OFFSET + i] != 0.0:
+            return SPEED_MATCHING, t, n_records
+    fraction = force_fraction(t, P)
+    cone, _ = cone_and_index(SPEED_MATCHING, P, C, fraction)
+    if cone == 0.0 or (omega_end - omega_start) * C[C_CONE_DIRECTION] <= 0.0:
+        return SPEED_MATCHING, t, n_records
+    totals = np.empty(N_INTEGRALS)
+    accepted = np.empty(MAX_PANELS + 1)
+    n_accepted = _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone,
+                            scratch, totals, accepted)
+    if n_accepted < 0:
+        return SPEED_MATCHING, t, n_records
+    duration = totals[0]
+    if not (duration > 0.0 and t + duration * (1.0 + TIME_LIMIT_MARGIN) < P[P_TIME_LIMIT]):
+        return SPEED_MATCHING, t, n_records
+    for j in range(N_INTEGRALS):
+        if not np.isfinite(totals[j]):
+            return SPEED_MATCHING, t, n_records
+    if record:
+        n_records = _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, kind, dk, dc, params,
+                                  on_idler, target_cone, scratch, times, states, phases, n_records)
+    t += duration
+    y[OMEGA] = omega_end
+    y[THETA] += totals[1]
+    y[WORK] += totals[2]
+    y[DRAG_INT] += totals[3]
+    y[SLIP_DRAG_INT] += totals[4]
+    rate = np.empty(N_STATE)
+    drag = rhs(SPEED_MATCHING, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, rate)
+    observe(SPEED_MATCHING, t, y, rate, drag, P, C)
+    if record:
+        n_records = _record_row(t, y, times, states, phases, n_records)
+    return transition(SPEED_MATCHING, 1, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch), t, \
+        n_records
