@@ -62,17 +62,16 @@ def tables():
 
 #: Metrics the engine at its rtol 1e-9 does not yet hold to 1e-7, with the worst relative difference
 #: measured on these 50 runs (the example study draws engine speeds, so the samples follow its
-#: operating points). The quadratures' absolute tolerances scale with the engagement energy
-#: (engine.model.absolute_tolerances), so a small mean drag (a few mN m where the drag changes sign over
-#: the engagement) is good to about 1e-9 N m only; the slips after unblocking are small differences of
-#: speeds, and duration_VI_s a difference of two event times that are each within 5e-8 relative.
+#: operating points). Speed matching (phase III) is a quadrature in the gear's speed
+#: (engine.quadrature) at both tolerances, exact to rounding (tests/test_engine_quadrature.py holds it
+#: to QUADPACK and to the ODE at rtol 1e-12): its time, cone work and drag integrals (mean_drag_nm,
+#: drag_work_sleeve_frame_j: 4.6e-6 and 5.4e-6 by the ODE) now agree to 1e-12. What is left comes
+#: after it: the slips after unblocking are small differences of speeds, and duration_VI_s a
+#: difference of two event times that are each within 6e-8 relative.
 SHORTFALL = {
-    "slip_at_dog_contact_rpm": 7.5e-6, "drag_work_sleeve_frame_j": 5.4e-6, "mean_drag_nm": 4.6e-6,
-    "dog_lock_impact_energy_j": 1.4e-6, "slip_at_lock_rpm": 9.6e-7, "max_slip_after_unblocking_rpm": 5.8e-7,
-    "dog_contact_impulse_n_s": 5.2e-7, "duration_VI_s": 5.0e-7, "speed_matching_time_s": 3.6e-7,
-    "duration_III_s": 3.6e-7, "classical_mean_drag_energy_j": 3.6e-7, "classical_mean_drag_time_s": 3.6e-7,
-    "classical_design_time_ratio": 3.6e-7, "end_time_s": 3.5e-7, "mean_friction_power_w_mm2": 3.4e-7,
-    "classical_mean_drag_energy_ratio": 3.4e-7, "dog_landing_impact_energy_j": 1.4e-7,
+    "slip_at_dog_contact_rpm": 7.4e-6, "dog_lock_impact_energy_j": 1.4e-6, "slip_at_lock_rpm": 1.0e-6,
+    "max_slip_after_unblocking_rpm": 5.7e-7, "dog_contact_impulse_n_s": 5.2e-7, "duration_VI_s": 4.9e-7,
+    "dog_landing_impact_energy_j": 1.4e-7,
 }
 
 
