@@ -95,9 +95,10 @@ def test_quadrature_matches_quadpack_on_the_drag_model(reference, shift, tempera
 @pytest.mark.parametrize(("shift", "temperature", "speed"), SPREAD)
 def test_quadrature_matches_the_ode_at_rtol_1e12(reference, shift, temperature, speed):
     # Phase III by quadrature at the engine's rtol 1e-9 against the same phase by the compiled ODE at
-    # rtol 1e-12 (absolute tolerances 1e-3 of the engine's): time and theta within 1e-9 relative, the
+    # rtol 1e-12 (absolute tolerances 1e-3 of the engine's): time within 1e-9 relative, θ of its turn, the
     # cone work too; the drag integrals, which can nearly cancel, within 1e-9 of their scales (the
-    # cone torque times the duration, the cone work). Measured: 1.2e-10, 8e-11, 2e-8 (drag, of itself).
+    # cone torque times the duration, the cone work). Measured worst: 2.3e-10 (time), 5.6e-10 (θ), 2.7e-10
+    # (work, drag integrals).
     model, P, start, atol = case(reference, shift, temperature, speed)
     fast, exact = run(model, P, start, atol), run(model, by_ode(P), start, atol * 1e-3, rtol=1e-12)
     assert fast[0] == exact[0] == hybrid.ENGAGED
@@ -193,3 +194,28 @@ def test_net_torque_near_zero_falls_back_to_the_ode(reference, margin):
         duration, _ = speed_matching_exit(fast)
         entry_slip = fast[1][hybrid.C_SLIP_MATCH_START]  # the constant drag acts in I and II too
         assert duration == pytest.approx(P[hybrid.P_INERTIA] * abs(entry_slip) / (margin * cone), rel=1e-12)
+
+
+@pytest.mark.parametrize("law", [{"law": "ramp", "rise_time_s": 0.001, "dead_time_s": 0.0005},
+                                 {"law": "table", "force_table_times_s": [0.0, 0.001, 0.002],
+                                  "force_table_fractions": [0.3, 1.2, 0.9]}])
+def test_force_law_constant_from_the_entry_on_matches_the_reference_at_rtol_1e12(reference, law):
+    # A ramp that has risen, or a table that holds its last value, before the ring blocks: the force
+    # fraction is constant over III (0.9 for the table), so the quadrature takes it; against the
+    # reference integrator (DOP853) at rtol 1e-12, within 1e-9 as against the compiled ODE. Measured: 5e-11
+    # (time), 9e-11 (work and drag integrals).
+    from dctsync.engine import reference as reference_engine
+    from dctsync.shift import force_law
+
+    actuator = force_law(reference, law)
+    model, P, start, atol = case(reference, "4-3", 40.0, actuator=actuator)
+    fast = run(model, P, start, atol)
+    entry = fast[1][hybrid.C_ENTRY_TIME + hybrid.SPEED_MATCHING]
+    assert quadrature.constant_force_from(entry, P)
+    exact = reference_engine.simulate(start, P, model.arrays, 1e-12, atol * 1e-3, True)
+    assert fast[0] == exact[0] == hybrid.ENGAGED and fast[1][hybrid.C_REASON] == exact[1][hybrid.C_REASON]
+    (duration, state), (duration_ode, state_ode) = speed_matching_exit(fast), speed_matching_exit(exact)
+    assert duration == pytest.approx(duration_ode, rel=1e-9)
+    assert state[hybrid.WORK] == pytest.approx(state_ode[hybrid.WORK], rel=1e-9)
+    assert state[hybrid.DRAG_INT] == pytest.approx(state_ode[hybrid.DRAG_INT], abs=1e-9 * P[hybrid.P_CONE] * duration)
+    assert state[hybrid.SLIP_DRAG_INT] == pytest.approx(state_ode[hybrid.SLIP_DRAG_INT], abs=1e-9 * state[hybrid.WORK])
