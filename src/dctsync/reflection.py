@@ -522,6 +522,9 @@ class ShiftDragModel:
     names: list[str] = field(default_factory=list)
     components: list[str] = field(default_factory=list)
     variant: str = "corrected"  # the transmission's model_variant the table was built for
+    #: Each element's ``(part A, part B)`` (its ``dc`` is their offsets' difference, linear in the output
+    #: speed: :func:`part_kinematics`); ``None`` for a row whose kinematics are fixed (the mesh).
+    between: list = field(default_factory=list)
     #: The drag table the kernels read (:func:`fold_drag_table`), folded from the fields above.
     table: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -625,7 +628,7 @@ def build_drag_model(transmission: Transmission, target_gear: int, engaged_gear:
     variant = variant_code(transmission.model_variant)
     face_constants = ((PAPER_LAMINAR_COEFFICIENT, PAPER_TURBULENT_COEFFICIENT) if variant == PAPER
                       else (LAMINAR_FREE_DISC_COEFFICIENT, TURBULENT_FREE_DISC_COEFFICIENT))
-    rows, names, labels, idler_flags, target_flags = [], [], [], [], []
+    rows, names, labels, idler_flags, target_flags, pairs = [], [], [], [], [], []
 
     def add(name, component, kind, between, params, on_idler=False, target_cone=False):
         (ka, ca), (kb, cb) = kinematics[between[0]], kinematics[between[1]]
@@ -638,6 +641,7 @@ def build_drag_model(transmission: Transmission, target_gear: int, engaged_gear:
         labels.append(component)
         idler_flags.append(on_idler)
         target_flags.append(target_cone)
+        pairs.append(tuple(between))
 
     target_idler = f"idler_{target.number}"
     clutch = transmission.clutches["odd" if open_shaft == "input_odd" else "even"]
@@ -691,6 +695,7 @@ def build_drag_model(transmission: Transmission, target_gear: int, engaged_gear:
         labels.append("tooth_friction")
         idler_flags.append(False)
         target_flags.append(False)
+        pairs.append(None)
 
     count = len(rows)
     return ShiftDragModel(
@@ -703,7 +708,7 @@ def build_drag_model(transmission: Transmission, target_gear: int, engaged_gear:
         params=np.array([row[3] for row in rows], dtype=np.float64).reshape(count, _PARAMETER_COLUMNS),
         on_idler=np.array(idler_flags, dtype=np.bool_),
         target_cone=np.array(target_flags, dtype=np.bool_),
-        names=names, components=labels, variant=transmission.model_variant,
+        names=names, components=labels, variant=transmission.model_variant, between=pairs,
     )
 
 

@@ -19,21 +19,24 @@ from dctsync.thermal import friction_outside_material
 from dctsync.transmission import Transmission
 
 
-def _speeds_at_ends(model: ShiftDragModel, element: int, start_speed, sleeve_speed):
+def _speeds_at_ends(model: ShiftDragModel, element: int, start_speed, sleeve_speed, dc=None):
     """Largest |speed| of an element's relative motion over the idler's travel [rad/s]."""
-    dk, dc = model.dk[element], model.dc[element]
+    dk = model.dk[element]
+    dc = model.dc[element] if dc is None else dc[:, element]
     return np.maximum(np.abs(dk * start_speed + dc), np.abs(dk * sleeve_speed + dc))
 
 
 def validity_checks(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
-                    cone_friction=None) -> dict:
+                    cone_friction=None, kinematics=None) -> dict:
     """``{reason: bool array}``: whether each run (temperature, start speed [rad/s]) breaks a range.
 
     ``temperature_c`` and ``start_speed`` broadcast; the model's layout (not its fluid columns) is
     used, so one model serves a whole sweep group. A dynamic cone friction outside the range of the
     synchroniser's cone material (:func:`dctsync.thermal.friction_outside_material`) is a reason
     too: the material's thermal limits were measured at its own friction; ``cone_friction`` gives
-    each run's where a sweep varies it.
+    each run's where a sweep varies it. ``kinematics`` (a
+    :class:`dctsync.sweep.batch.GroupKinematics`, one row per run) gives each run's output-speed
+    dependent speeds (``dc``, sleeve and engine speeds) where a sweep group's runs differ in them.
     """
     temperature = np.atleast_1d(np.asarray(temperature_c, dtype=float))
     start = np.atleast_1d(np.asarray(start_speed, dtype=float))
@@ -42,7 +45,9 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
     density = np.asarray(oil.density)
     viscosity = np.asarray(oil.dynamic_viscosity)
     kinematic = np.asarray(oil.kinematic_viscosity)
-    sleeve = model.sleeve_speed
+    sleeve = model.sleeve_speed if kinematics is None else kinematics.sleeve
+    engine = model.engine_speed if kinematics is None else kinematics.engine
+    dc = None if kinematics is None else kinematics.dc
     checks: dict[str, np.ndarray] = {}
 
     def flag(reason, broken):
@@ -56,7 +61,7 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
     for e, kind in enumerate(model.kind):
         name = model.names[e]
         if kind == CLUTCH:
-            slip = _speeds_at_ends(model, e, start, sleeve)
+            slip = _speeds_at_ends(model, e, start, sleeve, dc)
             slip_low, slip_high, _ = clutch.VALIDITY["slip_rpm"]
             flag(f"{name}: slip above {slip_high:g} rpm (clutch model's validity)", slip / RPM > slip_high)
             outer, clearance = model.params[e, 1], model.params[e, 2]
@@ -64,15 +69,15 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
             re_high = clutch.VALIDITY["gap_reynolds"][1]
             flag(f"{name}: gap Reynolds number above {re_high:g} (clutch model's validity)", reynolds > re_high)
         elif kind == WINDAGE:
-            speed = _speeds_at_ends(model, e, start, sleeve)
+            speed = _speeds_at_ends(model, e, start, sleeve, dc)
             speed_high = windage.VALIDITY["speed_rpm"][1]
             flag(f"windage: a gear above {speed_high:g} rpm (Diab's tested range)", speed / RPM > speed_high)
         elif kind == ANNULUS:
-            slip = _speeds_at_ends(model, e, start, sleeve)
+            slip = _speeds_at_ends(model, e, start, sleeve, dc)
             r1, r2 = model.params[e, 0], model.params[e, 1]
             taylor = slip ** 2 * r1 * (r2 - r1) ** 3 / kinematic ** 2
             ta_high = couette.VALIDITY["taylor_number"][1]
-            unstable = ~_rayleigh_stable(model, transmission, start, r1, r2)
+            unstable = ~_rayleigh_stable(model, transmission, start, r1, r2, sleeve, engine)
             flag(f"{name}: Taylor number above {ta_high:g} with the inner shaft carrying more angular momentum "
                  "(Taylor vortices; circular Couette flow no longer laminar)", unstable & (taylor > ta_high))
     return checks
@@ -97,14 +102,14 @@ def element_speed_limit(model: ShiftDragModel, element: int) -> float:
     return float("inf")
 
 
-def _rayleigh_stable(model: ShiftDragModel, transmission: Transmission, start, r1, r2):
+def _rayleigh_stable(model: ShiftDragModel, transmission: Transmission, start, r1, r2, sleeve_speed, engine_speed):
     """Whether the annulus is centrifugally stable at both ends of the travel: |omega2| r2^2 >= |omega1| r1^2."""
     target = transmission.gear(model.target_gear)
     stable = np.ones(np.shape(start), dtype=bool)
-    for idler in (start, np.full(np.shape(start), model.sleeve_speed)):
+    for idler in (start, np.broadcast_to(sleeve_speed, np.shape(start))):
         open_shaft = model.target_ratio * idler
-        inner, outer = ((open_shaft, model.engine_speed) if target.input_shaft == "input_odd"
-                        else (model.engine_speed, open_shaft))
+        inner, outer = ((open_shaft, engine_speed) if target.input_shaft == "input_odd"
+                        else (engine_speed, open_shaft))
         stable &= (np.sign(inner) * np.sign(outer) >= 0.0) & (np.abs(outer) * r2 ** 2 >= np.abs(inner) * r1 ** 2)
     return stable
 
@@ -116,9 +121,9 @@ def validity_notes(transmission: Transmission, model: ShiftDragModel, start_spee
 
 
 def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
-                 cone_friction=None) -> np.ndarray:
-    """Whether each run (temperature [°C], start speed [rad/s], cone friction) is an extrapolation."""
-    checks = validity_checks(transmission, model, temperature_c, start_speed, cone_friction)
+                 cone_friction=None, kinematics=None) -> np.ndarray:
+    """Whether each run (temperature [°C], start speed [rad/s], cone friction, kinematics) is an extrapolation."""
+    checks = validity_checks(transmission, model, temperature_c, start_speed, cone_friction, kinematics)
     return np.logical_or.reduce(list(checks.values()))
 
 

@@ -1,14 +1,18 @@
 """The batch kernel: many summary-only engagements per call, without per-shift Python overhead.
 
-One *group* is a set of samples sharing the transmission, the shift and the output speed: their
-drag element tables differ only in the fluid-dependent columns, and their parameter vectors ``P``
-only in the sleeve force, the torques it sets and the dog-tooth alignment. For a group
+One *group* is a set of samples sharing the transmission and the shift: their drag element tables
+have one layout (kinds, speed ratios, rows) and differ only in the fluid-dependent columns and in
+what is linear in the output speed (each element's offset ``dc``, the clutch drum's engine speed);
+their parameter vectors ``P`` differ in the sleeve speed and force, the torques the force sets and
+the dog-tooth alignment. For a group
 
-1. the element table is built once (:func:`dctsync.reflection.build_drag_model`) and its fluid
+1. the element table is built once (:func:`dctsync.reflection.build_drag_model`); its fluid
    columns are recomputed per sample with numpy (:func:`fluid_properties`, :func:`element_parameters`;
-   which column holds which property is found once per process by probing ``build_drag_model``);
-2. ``P`` is built once and its force-dependent entries are recomputed per sample
-   (:func:`parameter_matrix`), with the same arithmetic as :func:`dctsync.shift.shift_parameters`;
+   which column holds which property is found once per process by probing ``build_drag_model``),
+   and its speed-dependent entries from :func:`dctsync.reflection.part_kinematics` evaluated on the
+   array of output speeds (:func:`group_kinematics`, :func:`group_tables`);
+2. ``P`` is built once and its per-sample entries are recomputed (:func:`parameter_matrix`), with
+   the same arithmetic as :func:`dctsync.shift.shift_parameters`;
 3. one numba loop (:func:`run_group`) solves each sample's free-wheeling speed (the search of
    :func:`dctsync.reflection.solve_free_wheel`) and runs
    :func:`dctsync.engine.compiled.simulate` without a trace;
@@ -20,13 +24,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 
 import numba
 import numpy as np
 
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
-from dctsync.reflection import RPM, ShiftDragModel, build_drag_model, fold_drag_tables, free_wheel_root, net_drag
+from dctsync.reflection import (
+    RPM,
+    ShiftDragModel,
+    _fold_terms,
+    build_drag_model,
+    fold_drag_tables,
+    free_wheel_root,
+    net_drag,
+    part_kinematics,
+)
+from dctsync.reflection import TABLE_COLUMNS as _TABLE_COLUMNS
 
 try:  # the free-wheel search solve_free_wheel uses (the stable balance reached from zero clutch slip)
     from dctsync.reflection import stable_free_wheel as _free_wheel
@@ -138,6 +153,120 @@ def reparameterise(model: ShiftDragModel, transmission: Transmission, temperatur
     return dataclasses.replace(model, temperature_c=float(temperature_c), params=params)
 
 
+#: ``{element kind: params columns holding the engine speed}`` found by :func:`_probe_speed_columns`;
+#: ``None`` for a kind whose table depends on the output speed otherwise.
+_ENGINE_COLUMNS: dict[int, tuple | None] = {}
+
+
+def _probe_speed_columns(transmission: Transmission, model: ShiftDragModel) -> None:
+    """Find which ``params`` columns of each element kind hold the engine speed (the clutch drum's).
+
+    :func:`dctsync.reflection.build_drag_model` is asked for the table at a second output speed; a
+    column that changes must equal the engine speed at both, else that kind has no fast path. Kept
+    per process, like :func:`_probe_fluid_columns`.
+    """
+    other = build_drag_model(transmission, model.target_gear, model.engaged_gear, 2.0 * model.sleeve_speed + 1.0,
+                             model.temperature_c)
+    for e, kind in enumerate(model.kind):
+        changed = tuple(np.flatnonzero(model.params[e] != other.params[e]).tolist())
+        holds_engine = all(model.params[e, c] == model.engine_speed and other.params[e, c] == other.engine_speed
+                           for c in changed)
+        found = changed if holds_engine else None
+        kind = int(kind)
+        _ENGINE_COLUMNS[kind] = found if _ENGINE_COLUMNS.get(kind, found) == found else None
+
+
+@dataclasses.dataclass(frozen=True)
+class GroupKinematics:
+    """The speed-dependent entries of one group's element tables, one row per sample [rad/s].
+
+    Each equals the same entry of ``build_drag_model(transmission, target, engaged, output_speed[i], ...)``.
+    """
+
+    output_speed: np.ndarray  # (n,) the target's output shaft (the argument of build_drag_model)
+    dc: np.ndarray  # (n, elements) each element's speed offset
+    engine: np.ndarray  # (n,) ShiftDragModel.engine_speed
+    sleeve: np.ndarray  # (n,) ShiftDragModel.sleeve_speed
+    locked: np.ndarray  # (n,) ShiftDragModel.locked_speed
+    low: np.ndarray  # (n,) ShiftDragModel.equilibrium_bracket()
+    high: np.ndarray
+
+    def take(self, rows) -> GroupKinematics:
+        """These kinematics for ``rows`` (indices or a boolean mask) of the group only."""
+        return GroupKinematics(*(getattr(self, f.name)[rows] for f in dataclasses.fields(self)))
+
+
+def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_speed) -> GroupKinematics:
+    """The speed-dependent entries of ``model``'s table at each output speed [rad/s].
+
+    :func:`dctsync.reflection.part_kinematics` is evaluated once on the array of speeds (its
+    arithmetic is elementwise, so each row equals a scalar call), and each element's ``dc`` is the
+    difference of its parts' offsets (``model.between``) as in ``build_drag_model``. The bracket of
+    the free-wheel search is :meth:`ShiftDragModel.equilibrium_bracket` of each row.
+    """
+    speed = np.atleast_1d(np.asarray(output_speed, dtype=float))
+    kinematics, engine, sleeve = part_kinematics(transmission, model.target_gear, model.engaged_gear, speed)
+    dc = np.empty((speed.size, model.kind.size))
+    for e, between in enumerate(model.between):
+        dc[:, e] = model.dc[e] if between is None else kinematics[between[0]][1] - kinematics[between[1]][1]
+    locked = engine / transmission.gear(model.target_gear).ratio  # ShiftDragModel.locked_speed (build_drag_model)
+    if model.kind.size:
+        bracket = np.array([ShiftDragModel.equilibrium_bracket(SimpleNamespace(dk=model.dk, dc=row)) for row in dc])
+    else:
+        bracket = np.zeros((speed.size, 2))
+    return GroupKinematics(output_speed=speed, dc=dc, engine=np.broadcast_to(engine, speed.shape).copy(),
+                           sleeve=np.broadcast_to(sleeve, speed.shape).copy(),
+                           locked=np.broadcast_to(locked, speed.shape).copy(),
+                           low=bracket[:, 0].copy(), high=bracket[:, 1].copy())
+
+
+@numba.njit(cache=True)
+def _fold_each(kind, dk, dc_all, params_all, on_idler, target_cone):
+    """The drag tables of element tables ``(dc_all[i], params_all[i])`` of one layout, padded alike.
+
+    :func:`dctsync.reflection.fold_drag_tables` with a ``dc`` per sample (the merge of terms reads it).
+    """
+    n = kind.shape[0]
+    samples = params_all.shape[0]
+    terms = np.zeros((samples, n, _TABLE_COLUMNS))
+    longest = 0
+    for i in range(samples):
+        longest = max(longest, _fold_terms(kind, dk, dc_all[i], params_all[i], on_idler, target_cone, terms[i]))
+    tables = np.zeros((samples, n + longest, _TABLE_COLUMNS))
+    for i in range(samples):
+        for e in range(n):
+            for j in range(params_all.shape[2]):
+                tables[i, e, j] = params_all[i, e, j]
+        for r in range(longest):
+            for j in range(_TABLE_COLUMNS):
+                tables[i, n + r, j] = terms[i, r, j]
+    return tables
+
+
+def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_c, kinematics: GroupKinematics):
+    """``(n, rows, TABLE_COLUMNS)`` drag tables at each sample's temperature and output speed.
+
+    Row ``i`` is the table of ``build_drag_model(transmission, target, engaged, output_speed[i],
+    temperature_c[i])`` (padded with zero rows, which the kernels skip): the fluid columns from
+    :func:`element_parameters`, the engine-speed columns and ``dc`` from ``kinematics``. A layout
+    whose speed dependence the probe does not recognise is rebuilt per sample (slow, but right).
+    """
+    temperature = np.atleast_1d(np.asarray(temperature_c, dtype=float))
+    if any(int(kind) not in _ENGINE_COLUMNS for kind in model.kind):
+        _probe_speed_columns(transmission, model)
+    columns = [_ENGINE_COLUMNS.get(int(kind)) for kind in model.kind]
+    if any(c is None for c in columns):
+        params = np.stack([build_drag_model(transmission, model.target_gear, model.engaged_gear, float(v),
+                                            float(t)).params for v, t in zip(kinematics.output_speed, temperature)])
+    else:
+        params = element_parameters(transmission, model, temperature)
+        for e, found in enumerate(columns):
+            for column in found:
+                params[:, e, column] = kinematics.engine
+    return _fold_each(model.kind, model.dk, np.ascontiguousarray(kinematics.dc), np.ascontiguousarray(params),
+                      model.on_idler, model.target_cone)
+
+
 #: Synchroniser fields that set only the engine's ``P`` (not the drag table, not a cross-field check of
 #: the transmission file): a study varies them per sample without rebuilding the transmission.
 FAST_SYNCHRONISER_FIELDS = frozenset({
@@ -167,18 +296,19 @@ def _per_value(function, values: np.ndarray) -> np.ndarray:
     return np.array([function(float(v)) for v in unique])[inverse.reshape(values.shape)]
 
 
-def parameter_matrix(transmission: Transmission, target: int, sleeve_speed: float, sleeve_force_n, dog_alignment,
+def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, sleeve_force_n, dog_alignment,
                      time_limit_s: float = 0.5, overrides=None) -> np.ndarray:
     """``(n, N_PARAMS)`` engine parameter vectors, one per sample.
 
-    Row ``i`` equals ``shift_parameters(transmission', target, sleeve_speed, sleeve_force_n=force[i],
+    ``sleeve_speed`` [rad/s] is one for all samples or one per sample. Row ``i`` equals
+    ``shift_parameters(transmission', target, sleeve_speed[i], sleeve_force_n=force[i],
     dog_alignment=alignment[i], time_limit_s=time_limit_s)`` where ``transmission'`` is
     ``transmission`` with the target's synchroniser and the actuator fields of ``overrides``
     (``{("synchroniser" | "actuator", name): values}``) set to sample ``i``'s values. The row of
     ``shift_parameters`` is computed once; the entries that depend on the force, the alignment or
     a :data:`FAST_SYNCHRONISER_FIELDS` / :data:`FAST_ACTUATOR_FIELDS` field are recomputed for
     every sample with the same formulas in the same order of operations, with the trigonometry of
-    ``math`` (the runner checks one row per group against ``shift_parameters``).
+    ``math`` (tests/test_sweep.py checks the rows against ``shift_parameters`` for every field).
     """
     force = np.asarray(sleeve_force_n, dtype=float)
     n = force.size
@@ -205,9 +335,11 @@ def parameter_matrix(transmission: Transmission, target: int, sleeve_speed: floa
     dog_radius = sync("dog_pitch_diameter_mm") / 2000.0
     chamfer_friction, dog_friction = sync("chamfer_friction"), sync("dog_chamfer_friction")
 
-    base = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=1.0, dog_alignment=0.5,
-                            time_limit_s=time_limit_s)
+    speeds = np.broadcast_to(np.asarray(sleeve_speed, dtype=float), (n,))
+    base = shift_parameters(transmission, target, float(speeds[0]) if n else 0.0, sleeve_force_n=1.0,
+                            dog_alignment=0.5, time_limit_s=time_limit_s)
     P = np.repeat(base[None, :], n, axis=0)
+    P[:, hybrid.P_SLEEVE_SPEED] = speeds
     P[:, hybrid.P_FORCE] = force
     P[:, hybrid.P_MASS] = value("actuator", "sleeve_mass_kg")
     P[:, hybrid.P_DAMPING] = value("actuator", "sleeve_damping_n_s_m")
@@ -233,13 +365,22 @@ def parameter_matrix(transmission: Transmission, target: int, sleeve_speed: floa
     return P
 
 
-@numba.njit(cache=True)
 def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, high, rtol):
     """Free-wheel and simulate every row of ``P`` with its drag table ``params_all[i]`` (no trace).
 
-    Returns ``(status, initial_speed, outcome, C, y)``: ``status`` a FREE_WHEEL_* code (the
-    engagement runs only when it is 0), the engine's outcome code, context and final state.
+    ``dc`` is one ``(elements,)`` offset vector for all rows or ``(n, elements)``, one per row;
+    ``locked`` (the search's start) and ``low``, ``high`` (its bracket) [rad/s] are scalars or one
+    per row. Returns ``(status, initial_speed, outcome, C, y)``: ``status`` a FREE_WHEEL_* code
+    (the engagement runs only when it is 0), the engine's outcome code, context and final state.
     """
+    n = P.shape[0]
+    dc_all = np.ascontiguousarray(np.broadcast_to(np.asarray(dc, dtype=float), (n, kind.shape[0])))
+    per_row = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
+    return _run_rows(P, params_all, kind, dk, dc_all, on_idler, target_cone, *per_row, float(rtol))
+
+
+@numba.njit(cache=True)
+def _run_rows(P, params_all, kind, dk, dc_all, on_idler, target_cone, locked, low, high, rtol):
     n = P.shape[0]
     n_elements = kind.shape[0]
     status = np.zeros(n, dtype=np.int64)
@@ -250,7 +391,9 @@ def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, h
     scratch = np.empty(n_elements)
     for i in range(n):
         params = params_all[i]
-        speed, residual, code = _free_wheel(locked, low, high, kind, dk, dc, params, on_idler, target_cone, scratch)
+        dc = dc_all[i]
+        speed, residual, code = _free_wheel(locked[i], low[i], high[i], kind, dk, dc, params, on_idler, target_cone,
+                                            scratch)
         if code == 0 and abs(residual) > 1e-9:
             code = FREE_WHEEL_JUMP
         status[i] = code
@@ -266,12 +409,21 @@ def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, h
     return status, initial, outcome, contexts, finals
 
 
-def simulate_group(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float):
-    """Run one group; ``(status, initial_speed, outcome, C, y)`` as :func:`run_group`."""
-    low, high = model.equilibrium_bracket() if model.kind.size else (0.0, 0.0)
-    params = drag_tables(transmission, model, temperature_c)
-    return run_group(np.ascontiguousarray(P), params, model.kind, model.dk, model.dc, model.on_idler,
-                     model.target_cone, float(model.locked_speed), float(low), float(high), float(rtol))
+def simulate_group(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
+                   kinematics: GroupKinematics | None = None):
+    """Run one group; ``(status, initial_speed, outcome, C, y)`` as :func:`run_group`.
+
+    Without ``kinematics`` every sample runs at ``model``'s output speed; with it (:func:`group_kinematics`)
+    each at its own.
+    """
+    if kinematics is None:
+        low, high = model.equilibrium_bracket() if model.kind.size else (0.0, 0.0)
+        params = drag_tables(transmission, model, temperature_c)
+        return run_group(np.ascontiguousarray(P), params, model.kind, model.dk, model.dc, model.on_idler,
+                         model.target_cone, float(model.locked_speed), float(low), float(high), float(rtol))
+    params = group_tables(transmission, model, temperature_c, kinematics)
+    return run_group(np.ascontiguousarray(P), params, model.kind, model.dk, kinematics.dc, model.on_idler,
+                     model.target_cone, kinematics.locked, kinematics.low, kinematics.high, float(rtol))
 
 
 def phase_flags(C: np.ndarray) -> dict[str, np.ndarray]:

@@ -85,9 +85,9 @@ def _check_scalars(samples: dict, transmission: Transmission, fast: dict | None 
     return messages
 
 
-def _free_wheel_message(model, transmission, temperature, code):
+def _free_wheel_message(transmission, target, engaged, output_speed, temperature):
     try:
-        solve_free_wheel(batch.reparameterise(model, transmission, temperature))
+        solve_free_wheel(build_drag_model(transmission, target, engaged, output_speed, temperature))
     except NoEquilibriumError as error:
         return str(error)
     return "no free-wheeling speed (the bracket holds no sign change)"  # pragma: no cover
@@ -159,25 +159,20 @@ def _fast_field_message(path: str, section: str, name: str, value: float) -> str
     return ""
 
 
-def _slow_parameters(transmission, fast, samples, rows, target, sleeve_speed, force, alignment, time_limit_s):
-    """``P`` rows by ``shift_parameters`` on the transmission with each sample's fast fields (the check path)."""
-    from dctsync.shift import shift_parameters
-
-    out = []
-    for j, i in enumerate(rows):
-        variant = transmission.with_values({path: float(samples[path][i]) for path in fast}) if fast else transmission
-        out.append(shift_parameters(variant, target, sleeve_speed, sleeve_force_n=float(force[j]),
-                                    dog_alignment=float(alignment[j]), time_limit_s=time_limit_s))
-    return np.array(out)
+def _names(mapping: dict, codes: np.ndarray) -> np.ndarray:
+    """``mapping[code]`` for each code (an object array), looked up once per distinct code."""
+    distinct, inverse = np.unique(codes, return_inverse=True)
+    return np.array([mapping[int(c)] for c in distinct], dtype=object)[inverse.ravel()]
 
 
 def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     """The results table of chunk ``index`` (samples ``index * chunk_size ...``), sorted by sample.
 
-    Samples are grouped by (transmission, shift, output speed); each group is one call of the
-    batch kernel. Transmission fields that only set the engine's parameters (the friction
-    coefficients, the dog-tooth window...: :func:`dctsync.sweep.batch.fast_field`) vary per sample
-    inside a group; any other field builds a transmission per distinct value (slower).
+    Samples are grouped by (transmission, shift); each group is one call of the batch kernel, its
+    samples at their own output speeds and temperatures (:func:`dctsync.sweep.batch.group_kinematics`).
+    Transmission fields that only set the engine's parameters (the friction coefficients, the
+    dog-tooth window...: :func:`dctsync.sweep.batch.fast_field`) vary per sample inside a group;
+    any other field builds a transmission per distinct value (slower).
     """
     study, base = job.study, job.transmission
     if study._transmission is None:  # unpickled on a remote worker without the study's files
@@ -223,8 +218,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     _operating_points(study, samples, messages, variants, variant_key, shifts)
     groups: dict[tuple, list[int]] = {}
     for i in np.flatnonzero(messages == ""):
-        groups.setdefault((variant_key[i], int(samples["shift"][i]), float(samples["output_speed_rpm"][i])), []).append(i)
-    for (key, shift_index, speed_rpm), members in groups.items():
+        groups.setdefault((variant_key[i], int(samples["shift"][i])), []).append(i)
+    for (key, shift_index), members in groups.items():
         transmission = variants[key]
         rows = np.asarray(members, dtype=np.int64)
         engaged, target = transmission.shift_pair(shifts[shift_index])
@@ -235,43 +230,39 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         default_force = overrides.get(("actuator", "sleeve_force_n"), np.full(rows.size, transmission.actuator.sleeve_force_n))
         force = np.where(np.isnan(force), default_force, force)
         samples["sleeve_force_n"][rows] = force
-        sleeve_speed = speed_rpm * RPM
+        sleeve_speed = samples["output_speed_rpm"][rows] * RPM
         temperatures = samples["temperature_c"][rows]
         alignment = samples["dog_alignment"][rows]
-        model = build_drag_model(transmission, target, engaged, sleeve_speed, float(temperatures[0]))
+        # one layout for the group; what depends on each sample's speed and oil comes from it per sample
+        model = build_drag_model(transmission, target, engaged, float(sleeve_speed[0]), float(temperatures[0]))
+        kinematics = batch.group_kinematics(transmission, model, sleeve_speed)
         P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides)
-        if fast:
-            check = _slow_parameters(transmission, fast, samples, rows[:1], target, sleeve_speed, force, alignment,
-                                     study.time_limit_s)
-            if not np.array_equal(check[0], P[0]):  # pragma: no cover - the fast path fell behind shift_parameters
-                import warnings
-
-                warnings.warn("dctsync.sweep: the vectorised parameters disagree with shift_parameters; "
-                              "computing them one by one (slow)", RuntimeWarning, stacklevel=2)
-                P = _slow_parameters(transmission, fast, samples, rows, target, sleeve_speed, force, alignment,
-                                     study.time_limit_s)
-        status, initial, code, C, y = batch.simulate_group(transmission, model, P, temperatures, study.rtol)
+        status, initial, code, C, y = batch.simulate_group(transmission, model, P, temperatures, study.rtol, kinematics)
         ran = status == batch.FREE_WHEEL_OK
         for j in np.flatnonzero(~ran):
-            messages[rows[j]] = _free_wheel_message(model, transmission, float(temperatures[j]), int(status[j]))
+            messages[rows[j]] = _free_wheel_message(transmission, target, engaged, float(sleeve_speed[j]),
+                                                    float(temperatures[j]))
         if not ran.any():
             continue
         good = rows[ran]
         synchroniser = transmission.gear(target).synchroniser
         values = metrics_table(model, synchroniser.cone_area_mm2, P[ran], C[ran], y[ran], initial[ran], code[ran])
+        # metrics_table reads the engine speed of the model it is given (sample 0's): each run's own
+        values["engine_speed_rpm"] = kinematics.engine[ran] / RPM
         heat = thermal_metrics(synchroniser, values)
         values.update(heat)
         thermal_exceeded[good] = heat["thermal_limit_exceeded"]
         thermal_limit[good] = heat["thermal_limit"]
         for name in metrics:
             out[name][good] = values[name]
-        outcome[good] = [hybrid.OUTCOMES[int(c)] for c in code[ran]]
-        reason[good] = [hybrid.REASONS[int(r)] for r in C[ran, hybrid.C_REASON]]
+        outcome[good] = _names(hybrid.OUTCOMES, code[ran])
+        reason[good] = _names(hybrid.REASONS, C[ran, hybrid.C_REASON].astype(np.int64))
         flags = batch.phase_flags(C[ran])
         direct_pass[good] = flags["direct_pass"]
         friction = overrides.get(("synchroniser", "cone_friction"))
         extrapolated_runs[good] = extrapolated(transmission, model, temperatures[ran], initial[ran],
-                                               cone_friction=None if friction is None else friction[ran])
+                                               cone_friction=None if friction is None else friction[ran],
+                                               kinematics=kinematics.take(ran))
         apex[good] = flags["apex_crossings"]
 
     table = {"sample": samples["sample"], "shift": np.asarray(shifts, dtype=object)[samples["shift"]]}
