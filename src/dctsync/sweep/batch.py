@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from types import SimpleNamespace
 
 import numba
 import numpy as np
@@ -210,14 +209,26 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
     for e, between in enumerate(model.between):
         dc[:, e] = model.dc[e] if between is None else kinematics[between[0]][1] - kinematics[between[1]][1]
     locked = engine / transmission.gear(model.target_gear).ratio  # ShiftDragModel.locked_speed (build_drag_model)
-    if model.kind.size:
-        bracket = np.array([ShiftDragModel.equilibrium_bracket(SimpleNamespace(dk=model.dk, dc=row)) for row in dc])
-    else:
-        bracket = np.zeros((speed.size, 2))
+    low, high = _equilibrium_brackets(model.dk, dc) if model.kind.size else (np.zeros(speed.size),) * 2
     return GroupKinematics(output_speed=speed, dc=dc, engine=np.broadcast_to(engine, speed.shape).copy(),
                            sleeve=np.broadcast_to(sleeve, speed.shape).copy(),
-                           locked=np.broadcast_to(locked, speed.shape).copy(),
-                           low=bracket[:, 0].copy(), high=bracket[:, 1].copy())
+                           locked=np.broadcast_to(locked, speed.shape).copy(), low=low, high=high)
+
+
+def _equilibrium_brackets(dk: np.ndarray, dc: np.ndarray):
+    """:meth:`ShiftDragModel.equilibrium_bracket` of each row of ``dc`` (one ``dk``) [rad/s], for a group at once.
+
+    Its rule, elementwise (a Python call per sample cost more than the rest of a sample's set-up);
+    tests/test_batch_kinematics.py checks it equals the method's at every sample.
+    """
+    moving = dk != 0.0
+    zeros = -dc[:, moving] / dk[moving]
+    if not zeros.shape[1]:
+        zeros = np.zeros((dc.shape[0], 1))  # min(0, none) = max(0, none) = 0
+    low = np.minimum(0.0, zeros.min(axis=1))
+    high = np.maximum(0.0, zeros.max(axis=1))
+    margin = 0.1 * (high - low) + 1.0
+    return low - margin, high + margin
 
 
 @numba.njit(cache=True)
