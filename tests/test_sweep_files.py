@@ -57,10 +57,8 @@ def snapshot(folder: Path) -> dict:
 
 @pytest.fixture(params=["parquet", "csv"])
 def fmt(request, monkeypatch):
-    """Both chunk formats: CSV is what an installation without pyarrow writes."""
-    if request.param == "parquet":
-        pytest.importorskip("pyarrow")
-    monkeypatch.setattr(store, "HAVE_PARQUET", request.param == "parquet")
+    """Both chunk formats: Parquet, every new folder's; CSV, that of a folder an earlier version began."""
+    monkeypatch.setattr(store, "CHUNK_FORMAT", request.param)
     return request.param
 
 
@@ -79,11 +77,11 @@ def undamaged(tmp_path_factory):
     folder = tmp_path_factory.mktemp("undamaged")
     (folder / "study.toml").write_text(STUDY)
     for name in ("parquet", "csv"):
-        store.HAVE_PARQUET, saved = name == "parquet", store.HAVE_PARQUET
+        store.CHUNK_FORMAT, saved = name, store.CHUNK_FORMAT
         try:
             run(load_study(folder / "study.toml"), folder / name, workers=1, progress=False)
         finally:
-            store.HAVE_PARQUET = saved
+            store.CHUNK_FORMAT = saved
         out[name] = (load_results(folder / name), snapshot(folder / name / "chunks"))
     return out
 
@@ -173,7 +171,7 @@ def test_damaged_chunk_is_refused_by_load_and_report_then_recomputed_by_resume(c
 def test_a_chunk_file_put_in_range_but_unrecorded_is_recomputed_not_trusted(tmp_path, study_file, undamaged):
     # A chunk renamed into place just before the process was killed (the manifest not yet saved)
     # looks finished; it is recomputed rather than trusted, even when its bytes are wrong.
-    expected, _ = undamaged["parquet" if store.HAVE_PARQUET else "csv"]
+    expected, _ = undamaged[store.CHUNK_FORMAT]
     out = tmp_path / "runs"
     run(load_study(study_file), out, workers=1, progress=False, max_chunks=1)
     fmt = json.loads((out / "manifest.json").read_text())["format"]
@@ -460,3 +458,15 @@ def test_a_study_drawing_the_engine_speed_reports_it_and_not_the_derived_output_
         factors = set(pd.read_csv(written[name])["factor"])
         assert factors == {"engine_speed_rpm", "temperature_c"}, name
     assert "output_speed_rpm" not in set(pd.read_csv(written["failure_by_factor"])["factor"])
+
+
+def test_a_new_results_folder_is_written_in_parquet(tmp_path, study_file):
+    # pyarrow is a dependency: no installation falls back to CSV for a new folder.
+    import pyarrow.parquet
+
+    out = tmp_path / "runs"
+    run(load_study(study_file), out, workers=1, progress=False)
+    manifest = json.loads((out / "manifest.json").read_text())
+    files = sorted((out / "chunks").iterdir())
+    assert manifest["format"] == "parquet" and files and all(p.suffix == ".parquet" for p in files)
+    assert sum(pyarrow.parquet.read_metadata(p).num_rows for p in files) == manifest["n_runs"]

@@ -26,7 +26,7 @@ from dctsync.engine import model as hybrid
 from dctsync.reflection import RPM, NoEquilibriumError, build_drag_model, solve_free_wheel
 from dctsync.shift import metrics_table
 from dctsync.sweep import batch, store
-from dctsync.sweep.store import HAVE_PARQUET, chunk_files, chunk_path, load_results, read_chunk, write_chunk  # noqa: F401
+from dctsync.sweep.store import chunk_files, chunk_path, load_results, read_chunk, write_chunk  # noqa: F401
 from dctsync.sweep.study import Study, StudyError, load_study
 from dctsync.thermal import thermal_metrics
 from dctsync.transmission import Transmission, TransmissionError

@@ -6,7 +6,7 @@ Layout (``docs/sweeps.md``, "Files")::
     OUT/study.toml           the study as run (transmission path made absolute)
     OUT/transmission.toml    the transmission it resolved to
     OUT/manifest.json        fingerprint, sizes, columns, format, and one record per finished chunk
-    OUT/chunks/chunk_000123.parquet   (or .csv without pyarrow) samples 123*chunk_size ...
+    OUT/chunks/chunk_000123.parquet   samples 123*chunk_size ... (.csv in a folder an earlier version began)
 
 Every file is written to a temporary name, fsynced and renamed, so it exists only whole; a chunk
 counts as finished only once the manifest records its row count and SHA-256. Whatever else lies
@@ -34,13 +34,8 @@ import pandas as pd
 from dctsync._units import with_units
 from dctsync.sweep.study import StudyError
 
-try:  # optional
-    import pyarrow
-    import pyarrow.parquet
-
-    HAVE_PARQUET = True
-except ImportError:  # pragma: no cover - exercised only without pyarrow
-    HAVE_PARQUET = False
+import pyarrow
+import pyarrow.parquet
 
 LOCK_NAME = "sweep.lock"
 MANIFEST_NAME = "manifest.json"
@@ -51,6 +46,9 @@ MANIFEST_VERSION = 2
 #: The manifest is rewritten at most this often while chunks finish (and always at the end): it
 #: grows with the chunks, and a chunk finished but not yet recorded is only recomputed.
 MANIFEST_INTERVAL_S = 1.0
+#: The chunk format of every new results folder. A folder keeps the format its manifest records:
+#: one begun as CSV (by a version that wrote CSV without pyarrow) is still read, verified and resumed as CSV.
+CHUNK_FORMAT = "parquet"
 
 _CHUNK_NAME = re.compile(r"chunk_(\d{6,})\.(parquet|csv)")
 _TEXT_COLUMNS = ("shift", "outcome", "reason", "error", "thermal_limit")
@@ -65,7 +63,8 @@ def _refuse(message: str):
 
 
 def chunk_format() -> str:
-    return "parquet" if HAVE_PARQUET else "csv"
+    """The format of a new results folder's chunks (:data:`CHUNK_FORMAT`)."""
+    return CHUNK_FORMAT
 
 
 def chunk_name(index: int, fmt: str | None = None) -> str:
