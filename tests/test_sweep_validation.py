@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from dctsync import operating
 from dctsync.sweep import batch
 from dctsync.sweep.runner import _check_scalars
-from dctsync.transmission import reference_transmission
+from dctsync.transmission import TransmissionError, reference_transmission
 
 TEETH = "gears.*.synchroniser.dog_teeth"
 FRICTION = "gears.*.synchroniser.cone_friction"
@@ -47,3 +49,26 @@ def test_a_fast_integer_field_refuses_fractions_once_per_value():
     assert messages[4].startswith("temperature_c = -100.0")  # a sample refused earlier keeps its first message
     assert messages[5] == f"{TEETH} = 31.25: {fraction}"
     assert messages[0] == messages[2] == messages[3] == ""
+
+
+@pytest.mark.parametrize("name, values", [
+    ("engine_speed_rpm", [650.0, 700.0, 1499.9, 2500.0, 5999.0, 6500.0, 9000.0, np.inf, 2500.0]),
+    ("output_speed_rpm", [0.5, 1.0, 300.0, 1200.0, 2999.9, 20000.0, 25000.0, -5.0, 1200.0]),
+    ("vehicle_speed_kmh", [0.1, 10.0, 55.5, 130.0, 401.0]),
+])
+@pytest.mark.parametrize("shift", ["4-3", "1-2", "6-5"])
+def test_output_speeds_of_a_chunk_equal_output_speed_rpm_one_by_one(name, values, shift):
+    # The sweeps' vectorised operating points: each speed is output_speed_rpm's for that value, each
+    # refused value carries that function's one-line refusal.
+    transmission = reference_transmission()
+    speeds, messages = operating.output_speeds_rpm(transmission, shift, name, np.array(values))
+    refused = 0
+    for value, speed, message in zip(values, speeds, messages):
+        try:
+            expected = operating.output_speed_rpm(transmission, shift, **{name: value})
+        except (TransmissionError, ValueError) as error:
+            refused += 1
+            assert np.isnan(speed) and message.startswith(name) and message.endswith(str(error).split(": ", 1)[-1])
+            continue
+        assert speed == expected and message == ""
+    assert 0 < refused < len(values)
