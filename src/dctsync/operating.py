@@ -128,7 +128,14 @@ def output_speeds_rpm(transmission: Transmission, shift: str, name: str, values)
     values = np.asarray(values, dtype=float)
     speeds = np.full(values.shape, np.nan)
     messages = [""] * values.size
-    for value in np.unique(values):
+    allowed = _allowed_speeds(transmission, shift, name, values)
+    if allowed is not None:
+        fine, speed = allowed
+        speeds[fine] = speed[fine]
+        values_left = values[~fine]
+    else:
+        values_left = values
+    for value in np.unique(values_left):
         try:
             speed = output_speed_rpm(transmission, shift, **{name: float(value)})
         except (TransmissionError, ValueError) as error:
@@ -139,3 +146,27 @@ def output_speeds_rpm(transmission: Transmission, shift: str, name: str, values)
             continue
         speeds[values == value] = speed
     return speeds, messages
+
+
+def _allowed_speeds(transmission: Transmission, shift: str, name: str, values: np.ndarray):
+    """``(allowed, speed)``: :func:`output_speed_rpm` of every value at once, and which it accepts.
+
+    The same arithmetic, elementwise; a value not accepted here goes through :func:`output_speed_rpm`
+    itself for its message. ``None`` for a name this fast path does not know.
+    """
+    engaged, target = transmission.shift_pair(shift)
+    with np.errstate(all="ignore"):
+        if name == "engine_speed_rpm":
+            speed = values / engine_per_output(transmission, engaged, target)
+            inside = np.ones(values.shape, dtype=bool)
+        elif name == "output_speed_rpm":
+            speed = values
+            inside = (values >= OUTPUT_SPEED_RANGE_RPM[0]) & (values <= OUTPUT_SPEED_RANGE_RPM[1])
+        else:
+            return None
+        before, after = engine_speeds_rpm(transmission, shift, speed)
+    low, high = transmission.engine.idle_speed_rpm, transmission.engine.max_speed_rpm
+    allowed = np.isfinite(values) & inside
+    for engine in (before, after):
+        allowed &= (engine >= low) & (engine <= high) & np.isfinite(engine)
+    return allowed, speed
