@@ -201,7 +201,7 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
     :func:`dctsync.reflection.part_kinematics` is evaluated once on the array of speeds (its
     arithmetic is elementwise, so each row equals a scalar call), and each element's ``dc`` is the
     difference of its parts' offsets (``model.between``) as in ``build_drag_model``. The bracket of
-    the free-wheel search is :meth:`ShiftDragModel.equilibrium_bracket` of each row.
+    the free-wheel search is :meth:`ShiftDragModel.equilibrium_bracket` of each row (:func:`_equilibrium_brackets`).
     """
     speed = np.atleast_1d(np.asarray(output_speed, dtype=float))
     kinematics, engine, sleeve = part_kinematics(transmission, model.target_gear, model.engaged_gear, speed)
@@ -209,7 +209,7 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
     for e, between in enumerate(model.between):
         dc[:, e] = model.dc[e] if between is None else kinematics[between[0]][1] - kinematics[between[1]][1]
     locked = engine / transmission.gear(model.target_gear).ratio  # ShiftDragModel.locked_speed (build_drag_model)
-    low, high = _equilibrium_brackets(model.dk, dc) if model.kind.size else (np.zeros(speed.size),) * 2
+    low, high = _equilibrium_brackets(model.dk, dc)
     return GroupKinematics(output_speed=speed, dc=dc, engine=np.broadcast_to(engine, speed.shape).copy(),
                            sleeve=np.broadcast_to(sleeve, speed.shape).copy(),
                            locked=np.broadcast_to(locked, speed.shape).copy(), low=low, high=high)
