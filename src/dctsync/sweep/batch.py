@@ -203,6 +203,8 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
     difference of its parts' offsets (``model.between``) as in ``build_drag_model``. The bracket of
     the free-wheel search is :meth:`ShiftDragModel.equilibrium_bracket` of each row (:func:`_equilibrium_brackets`).
     """
+    if len(model.between) != model.kind.size:
+        raise ValueError("group_kinematics needs a model from build_drag_model (its elements' part pairs)")
     speed = np.atleast_1d(np.asarray(output_speed, dtype=float))
     kinematics, engine, sleeve = part_kinematics(transmission, model.target_gear, model.engaged_gear, speed)
     dc = np.empty((speed.size, model.kind.size))
