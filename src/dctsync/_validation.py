@@ -6,6 +6,8 @@ what is allowed, so that the CLI can print it as one line.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from dctsync._config import echo
@@ -32,6 +34,8 @@ def as_float_array(name: str, value, allowed: str = "a finite number") -> np.nda
 
 def finite(name: str, value, allowed: str = "a finite number") -> np.ndarray:
     """Any finite number (speeds, torques: either sign)."""
+    if type(value) is float and math.isfinite(value):  # the common case, without the array reductions
+        return np.asarray(value)
     array = as_float_array(name, value, allowed)
     if not np.isfinite(array).all():
         raise ValueError(f"{name} = {_describe(value)}: must be {allowed}")
@@ -56,6 +60,8 @@ def non_negative(name: str, value) -> np.ndarray:
 
 def in_range(name: str, value, low: float, high: float, unit: str = "") -> np.ndarray:
     """Inside the closed interval [low, high]."""
+    if type(value) is float and math.isfinite(value) and low <= value <= high:  # the common case, cheaply
+        return np.asarray(value)
     suffix = f" {unit}" if unit else ""
     array = finite(name, value, f"a finite number between {low:g} and {high:g}{suffix}")
     if ((array < low) | (array > high)).any():

@@ -392,6 +392,67 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     -------
     ShiftResult
     """
+    key = (id(transmission), shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+           sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s)
+    # Plain values only: their equality is that of the floats every check reads (a dict or an array is not hashable).
+    prepared = _PREPARED.get(key) if _PLAIN_TYPES.issuperset(map(type, key[1:])) else None
+    if prepared is None or prepared.transmission is not transmission:
+        prepared = _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+                            sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine,
+                            time_limit_s)
+        if _PLAIN_TYPES.issuperset(map(type, key[1:])):
+            _PREPARED[key] = prepared
+            if len(_PREPARED) > _PREPARED_SIZE:
+                _PREPARED.popitem(last=False)
+    else:
+        _PREPARED.move_to_end(key)
+    model, P = prepared.model, prepared.P
+    integrator = compiled if engine == "compiled" else reference
+    outcome, C, final_state, times, states, phases, n = integrator.simulate(
+        prepared.initial_speed, P, prepared.arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
+    metrics, thermal_limit = _metrics(prepared, P, C, outcome, final_state)
+    result = ShiftResult(
+        shift=prepared.shift, target_gear=prepared.target, engaged_gear=prepared.engaged,
+        temperature_c=prepared.temperature_c, engine=engine, outcome=hybrid.OUTCOMES[int(outcome)],
+        reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_events(C), metrics=metrics,
+        extrapolation_reasons=list(prepared.notes), thermal_limit=thermal_limit,
+        force_profile={key: (list(value) if isinstance(value, list) else value)
+                       for key, value in prepared.force_profile.items()},
+    )
+    if record:
+        result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None)
+    return result
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """Everything of a :func:`simulate_shift` call that its arguments fix: checked once, kept in :data:`_PREPARED`."""
+
+    transmission: Transmission  # held, so the id in the key cannot be reused while the entry lives
+    shift: str
+    engaged: int
+    target: int
+    temperature_c: float
+    model: object
+    arrays: tuple
+    initial_speed: float
+    P: np.ndarray
+    atol: np.ndarray
+    notes: tuple
+    force_profile: dict
+    #: The scalar arguments of :func:`_engagement_row` after P, C, y and the outcome.
+    row_constants: tuple
+
+
+#: Prepared calls by their arguments (:func:`simulate_shift`), least recently used first.
+_PREPARED: OrderedDict = OrderedDict()
+_PREPARED_SIZE = 256
+_PLAIN_TYPES = frozenset((str, int, float, type(None)))
+
+
+def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s):
+    """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
     engaged, target = transmission.shift_pair(shift)
     transmission.check_temperature(temperature_c)
     temperature_c = float(temperature_c)
@@ -417,26 +478,18 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
         initial_speed = _within("initial_target_speed_rpm", initial_target_speed_rpm, -20000.0, 20000.0, "rpm") * RPM
     P = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
                          dog_alignment=float(dog_alignment), drag=drag, time_limit_s=time_limit_s, actuator=actuator)
-    integrator = compiled if engine == "compiled" else reference
     energy_scale = 0.5 * P[hybrid.P_INERTIA] * (initial_speed - sleeve_speed) ** 2
-    outcome, C, final_state, times, states, phases, n = integrator.simulate(
-        initial_speed, P, model.arrays, RTOL[engine], hybrid.absolute_tolerances(sleeve_speed, energy_scale), bool(record),
-        MAX_RECORDS)
-    result = ShiftResult(
-        shift=f"{engaged}-{target}", target_gear=target, engaged_gear=engaged, temperature_c=temperature_c,
-        engine=engine, outcome=hybrid.OUTCOMES[int(outcome)], reason=hybrid.REASONS[int(C[hybrid.C_REASON])],
-        force_profile=force_profile_record(actuator),
-    )
-    result.events = _events(C)
     if initial_speed not in notes:  # the fluid and range checks cost more than the engine: once per start speed
         if len(notes) >= _NOTES_PER_MODEL:
             notes.clear()
         notes[initial_speed] = validity_notes(transmission, model, initial_speed)
-    result.extrapolation_reasons = list(notes[initial_speed])
-    result.metrics, result.thermal_limit = _metrics(transmission, target, model, P, C, initial_speed, outcome, final_state)
-    if record:
-        result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None)
-    return result
+    synchroniser = transmission.gear(target).synchroniser
+    row_constants = (initial_speed, float(synchroniser.cone_area_mm2), float(model.engine_speed), model.variant == "paper",
+                     float(model.target_ratio), *thermal.thermal_constants(synchroniser))
+    return _Prepared(transmission=transmission, shift=f"{engaged}-{target}", engaged=engaged, target=target,
+                     temperature_c=temperature_c, model=model, arrays=model.arrays, initial_speed=initial_speed, P=P,
+                     atol=hybrid.absolute_tolerances(sleeve_speed, energy_scale), notes=tuple(notes[initial_speed]),
+                     force_profile=force_profile_record(actuator), row_constants=row_constants)
 
 
 _MODELS = OrderedDict()
@@ -467,22 +520,21 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c):
 
 
 def _events(C):
-    events = []
-    for phase in range(1, 8):
-        entered = C[hybrid.C_ENTRY_TIME + phase]
-        if entered >= 0.0:
-            events.append({"phase": hybrid.PHASE_LABELS[phase], "name": hybrid.PHASE_NAMES[phase], "time_s": float(entered)})
+    entered = C[hybrid.C_ENTRY_TIME + 1:hybrid.C_ENTRY_TIME + 8].tolist()
+    events = [{"phase": hybrid.PHASE_LABELS[phase], "name": hybrid.PHASE_NAMES[phase], "time_s": time}
+              for phase, time in enumerate(entered, start=1) if time >= 0.0]
     events.sort(key=lambda event: event["time_s"])
     events.append({"phase": "end", "name": "end", "time_s": float(C[hybrid.C_END_TIME])})
     return events
 
 
-def _metrics(transmission, target, model, P, C, initial_speed, outcome, integrator_final):
-    table = metrics_table(model, transmission.gear(target).synchroniser.cone_area_mm2, P[None, :], C[None, :],
-                          integrator_final[None, :], np.array([initial_speed]), np.array([outcome]))
-    metrics = {name: float(table[name][0]) for name in METRIC_NAMES}
-    heat, binding = thermal.thermal_result(transmission.gear(target).synchroniser, metrics)
-    return metrics | heat, binding
+def _metrics(prepared, P, C, outcome, integrator_final):
+    """``(metrics, thermal_limit)`` of one run: :data:`METRIC_NAMES`, the thermal ones, then the flag."""
+    row = _engagement_row(P, C, integrator_final, int(outcome), *prepared.row_constants)
+    values = row.tolist()
+    metrics = dict(zip(_ROW_NAMES, values))
+    metrics["thermal_limit_exceeded"] = metrics["thermal_margin"] < 0.0
+    return metrics, thermal._BINDING_NAMES[int(values[-1])]
 
 
 #: The metrics of the compiled row (:func:`metrics_table`), in its order; :attr:`ShiftResult.metrics`
@@ -622,6 +674,30 @@ def _metrics_row(P, C, y, i, initial_speed, outcome, area_mm2, engine_speed, pap
     row[42] = C[i, hybrid.C_DOG_PEAK_FORCE]
     row[43] = row[42] / synchronising
     row[44] = C[i, hybrid.C_DOG_IMPULSE]
+
+
+#: The values :func:`_engagement_row` returns, in order (its last value is the binding limit's code).
+_ROW_NAMES = METRIC_NAMES + thermal.THERMAL_METRIC_NAMES
+_WORK, _SPECIFIC_WORK, _MEAN_POWER, _PEAK_POWER, _MATCHING = (METRIC_NAMES.index(name) for name in (
+    "cone_friction_work_j", "specific_friction_work_j_mm2", "mean_friction_power_w_mm2", "peak_friction_power_w_mm2",
+    "speed_matching_time_s"))
+
+
+@numba.njit(cache=True)
+def _engagement_row(P, C, y, outcome, initial_speed, area_mm2, engine_speed, paper, target_ratio, fraction, mass,
+                    body_specific_heat, effusivity_sum, work_limit, power_limit):
+    """One run's :func:`metrics_table` row and :func:`dctsync.thermal.thermal_metrics` in one compiled call:
+    the values of :data:`_ROW_NAMES`, then the binding limit's code (``thermal._BINDING_NAMES``)."""
+    n = len(METRIC_NAMES)
+    out = np.empty((1, n + 10))
+    _metrics_row(P.reshape((1, P.size)), C.reshape((1, C.size)), y.reshape((1, y.size)), 0, initial_speed, outcome,
+                 area_mm2, engine_speed, paper, target_ratio, out)
+    row = out[0]
+    (row[n], row[n + 1], row[n + 2], row[n + 3], row[n + 4], row[n + 5], row[n + 6], row[n + 7], row[n + 8],
+     binding) = thermal._thermal_row(row[_WORK], row[_SPECIFIC_WORK], row[_MEAN_POWER], row[_PEAK_POWER], row[_MATCHING],
+                                     fraction, mass, body_specific_heat, effusivity_sum, work_limit, power_limit)
+    row[n + 9] = binding
+    return row
 
 
 def unique_times(times: np.ndarray) -> np.ndarray:

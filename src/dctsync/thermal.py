@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 
+import numba
 import numpy as np
 
 #: The materials of ``data/cone_materials.toml``, the values ``Synchroniser.cone_material`` allows.
@@ -211,6 +212,15 @@ def linear_decay_temperature_rise(initial_heat_flux, duration, time, effusivity)
             * (2.0 * np.sqrt(t) - (4.0 / 3.0) * t ** 1.5 / np.asarray(duration, dtype=float)))
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _linear_decay_peak_kernel(initial_heat_flux, duration, effusivity):
+    """:func:`linear_decay_peak_temperature_rise` for floats [K]."""
+    return (2.0 * math.sqrt(2.0) / 3.0) * initial_heat_flux * math.sqrt(duration / math.pi) / effusivity
+
+
+_linear_decay_peak = numba.vectorize(["float64(float64, float64, float64)"], cache=True)(_linear_decay_peak_kernel)
+
+
 def linear_decay_peak_temperature_rise(initial_heat_flux, duration, effusivity):
     """Peak surface temperature rise under the linearly decaying flux of :func:`linear_decay_temperature_rise`.
 
@@ -231,8 +241,17 @@ def linear_decay_peak_temperature_rise(initial_heat_flux, duration, effusivity):
     numpy.ndarray
         Peak surface temperature rise [K], reached at ``t_s / 2``.
     """
-    return (2.0 * math.sqrt(2.0) / 3.0) * np.asarray(initial_heat_flux, dtype=float) \
-        * np.sqrt(np.asarray(duration, dtype=float) / math.pi) / effusivity
+    return _linear_decay_peak(np.asarray(initial_heat_flux, dtype=float), np.asarray(duration, dtype=float),
+                              np.asarray(effusivity, dtype=float))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _bulk_temperature_rise_kernel(heat, mass, specific_heat):
+    """:func:`bulk_temperature_rise` for floats [K]."""
+    return heat / (mass * specific_heat)
+
+
+_bulk_temperature_rise = numba.vectorize(["float64(float64, float64, float64)"], cache=True)(_bulk_temperature_rise_kernel)
 
 
 def bulk_temperature_rise(heat, mass, specific_heat):
@@ -247,7 +266,8 @@ def bulk_temperature_rise(heat, mass, specific_heat):
     specific_heat : array_like
         Specific heat [J/(kg K)].
     """
-    return np.asarray(heat, dtype=float) / (np.asarray(mass, dtype=float) * np.asarray(specific_heat, dtype=float))
+    return _bulk_temperature_rise(np.asarray(heat, dtype=float), np.asarray(mass, dtype=float),
+                                  np.asarray(specific_heat, dtype=float))
 
 
 # ----------------------------------------------------------------------------- one synchroniser
@@ -308,61 +328,97 @@ def thermal_metrics(synchroniser, metrics: dict) -> dict:
     the real slip a little from the straight line. The flux divides by effusivity, so the common
     surface rise is that of one body with effusivity ``e_ring + e_cone`` (:func:`heat_partition`).
     """
-    material = cone_material(synchroniser.cone_material)
-    work = np.asarray(metrics["cone_friction_work_j"], dtype=float)
-    specific_work = np.asarray(metrics["specific_friction_work_j_mm2"], dtype=float)
-    mean_power = np.asarray(metrics["mean_friction_power_w_mm2"], dtype=float)
-    peak_power = np.asarray(metrics["peak_friction_power_w_mm2"], dtype=float)
-    matching = np.asarray(metrics["speed_matching_time_s"], dtype=float)
-    shape = np.broadcast(work, specific_work, mean_power, peak_power, matching).shape
-
-    fraction = ring_heat_fraction(synchroniser)
-    mass = ring_mass(synchroniser)
-    bulk = bulk_temperature_rise(fraction * work, mass, material.body.specific_heat_j_kg_k)
-
-    effusivity_sum = material.surface.effusivity + counter_cone().effusivity
-    defined = np.isfinite(matching) & (matching > 0.0) & (specific_work > 0.0) & (peak_power > 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        duration = np.where(defined, 2.0 * specific_work / peak_power, np.nan)  # [s]: W/mm² and J/mm² cancel
-        flash = linear_decay_peak_temperature_rise(peak_power / MM2, duration, effusivity_sum)
-    flash = np.where(defined, flash, np.nan)
-
-    work_limit = material.specific_friction_work_limit_j_mm2
-    power_limit = material.friction_power_limit_w_mm2
-    work_margin = (work_limit - specific_work) / work_limit
-    # A run that never finished speed matching has done only part of its work: judged only if that already exceeds.
-    completed = np.isfinite(matching)
-    work_margin = np.where(completed | (work_margin < 0.0), work_margin, np.nan)
-    power_margin = (power_limit - mean_power) / power_limit
-    margins = np.stack(np.broadcast_arrays(work_margin, power_margin))
-    any_defined = np.isfinite(margins).any(axis=0)
-    filled = np.where(np.isfinite(margins), margins, np.inf)
-    margin = np.where(any_defined, filled.min(axis=0), np.nan)
-    binding = np.where(any_defined, np.asarray(tuple(THERMAL_LIMITS), dtype=object)[filled.argmin(axis=0)], "")
-    def full(value):
-        return np.broadcast_to(np.asarray(value, dtype=float), shape).copy()
-
-    return {
-        "ring_heat_fraction": full(fraction),
-        "ring_mass_kg": full(mass),
-        "ring_bulk_temperature_rise_k": full(bulk),
-        "flash_temperature_rise_k": full(flash),
-        "specific_friction_work_limit_j_mm2": full(work_limit),
-        "friction_power_limit_w_mm2": full(power_limit),
-        "specific_friction_work_margin": full(work_margin),
-        "friction_power_margin": full(power_margin),
-        "thermal_margin": full(margin),
-        "thermal_limit_exceeded": np.broadcast_to(np.asarray(margin < 0.0), shape).copy(),
-        "thermal_limit": np.broadcast_to(binding.astype(object), shape).copy(),
-    }
+    work, specific_work, mean_power, peak_power, matching = np.broadcast_arrays(*(
+        np.asarray(metrics[name], dtype=float) for name in
+        ("cone_friction_work_j", "specific_friction_work_j_mm2", "mean_friction_power_w_mm2", "peak_friction_power_w_mm2",
+         "speed_matching_time_s")))
+    shape = work.shape
+    constants = thermal_constants(synchroniser)
+    table, binding = _thermal_rows(*(np.ascontiguousarray(v).ravel() for v in
+                                     (work, specific_work, mean_power, peak_power, matching)), *constants)
+    out = {name: table[k].reshape(shape) for k, name in enumerate(THERMAL_METRIC_NAMES)}
+    out["thermal_limit_exceeded"] = out["thermal_margin"] < 0.0
+    out["thermal_limit"] = _BINDING_NAMES[binding].reshape(shape)
+    return out
 
 
 def thermal_result(synchroniser, metrics: dict) -> tuple[dict, str]:
-    """:func:`thermal_metrics` of one engagement: ``({name: float, "thermal_limit_exceeded": bool}, thermal_limit)``."""
-    table = thermal_metrics(synchroniser, metrics)
-    out = {name: float(table[name]) for name in THERMAL_METRIC_NAMES}
-    out["thermal_limit_exceeded"] = bool(table["thermal_limit_exceeded"])
-    return out, str(table["thermal_limit"])
+    """:func:`thermal_metrics` of one engagement: ``({name: float, "thermal_limit_exceeded": bool}, thermal_limit)``.
+
+    ``metrics`` holds floats; one compiled row, no arrays (:func:`dctsync.shift.simulate_shift`'s path).
+    """
+    *values, binding = _thermal_row(float(metrics["cone_friction_work_j"]), float(metrics["specific_friction_work_j_mm2"]),
+                                    float(metrics["mean_friction_power_w_mm2"]),
+                                    float(metrics["peak_friction_power_w_mm2"]),
+                                    float(metrics["speed_matching_time_s"]), *thermal_constants(synchroniser))
+    out = dict(zip(THERMAL_METRIC_NAMES, values))
+    out["thermal_limit_exceeded"] = out["thermal_margin"] < 0.0
+    return out, _BINDING_NAMES[binding]
+
+
+#: ``thermal_limit`` by the binding code of :func:`_thermal_row` (-1: none applies).
+_BINDING_NAMES = np.array((*THERMAL_LIMITS, ""), dtype=object)
+_CONSTANTS: dict = {}
+_CONSTANTS_SIZE = 256
+
+
+def thermal_constants(synchroniser) -> tuple[float, float, float, float, float, float]:
+    """What :func:`thermal_metrics` needs of a synchroniser, cached: ``(ring heat fraction [-], ring mass [kg],
+    body specific heat [J/(kg K)], e_ring + e_cone [W s^0.5 / (m² K)], work limit [J/mm²], power limit [W/mm²])``.
+
+    Synchronisers are immutable (frozen), so the entry holds the object itself, not only its id.
+    """
+    entry = _CONSTANTS.get(id(synchroniser))
+    if entry is not None and entry[0] is synchroniser:
+        return entry[1]
+    material = cone_material(synchroniser.cone_material)
+    constants = (ring_heat_fraction(synchroniser), ring_mass(synchroniser), float(material.body.specific_heat_j_kg_k),
+                 material.surface.effusivity + counter_cone().effusivity,
+                 float(material.specific_friction_work_limit_j_mm2), float(material.friction_power_limit_w_mm2))
+    if len(_CONSTANTS) >= _CONSTANTS_SIZE:
+        _CONSTANTS.clear()
+    _CONSTANTS[id(synchroniser)] = (synchroniser, constants)
+    return constants
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _thermal_row(work, specific_work, mean_power, peak_power, matching, fraction, mass, body_specific_heat,
+                 effusivity_sum, work_limit, power_limit):
+    """One engagement of :func:`thermal_metrics`: the values of :data:`THERMAL_METRIC_NAMES` in order, then
+    the binding limit's code (0 work, 1 power, -1 none applies; :data:`_BINDING_NAMES`)."""
+    nan = np.nan
+    bulk = _bulk_temperature_rise_kernel(fraction * work, mass, body_specific_heat)
+    flash = nan
+    if np.isfinite(matching) and matching > 0.0 and specific_work > 0.0 and peak_power > 0.0:
+        duration = 2.0 * specific_work / peak_power  # [s]: W/mm² and J/mm² cancel
+        flash = _linear_decay_peak_kernel(peak_power / MM2, duration, effusivity_sum)
+    work_margin = (work_limit - specific_work) / work_limit
+    # A run that never finished speed matching has done only part of its work: judged only if that already exceeds.
+    if not (np.isfinite(matching) or work_margin < 0.0):
+        work_margin = nan
+    power_margin = (power_limit - mean_power) / power_limit
+    # The smallest defined margin binds; on a tie the work limit (the first of THERMAL_LIMITS).
+    margin = nan
+    binding = -1
+    if np.isfinite(work_margin):
+        margin, binding = work_margin, 0
+    if np.isfinite(power_margin) and (binding < 0 or power_margin < margin):
+        margin, binding = power_margin, 1
+    return (fraction, mass, bulk, flash, work_limit, power_limit, work_margin, power_margin, margin, binding)
+
+
+@numba.njit(cache=True)
+def _thermal_rows(work, specific_work, mean_power, peak_power, matching, fraction, mass, body_specific_heat,
+                  effusivity_sum, work_limit, power_limit):
+    """:func:`_thermal_row` over rows: a (9, rows) table (one contiguous row per name) and the binding codes."""
+    table = np.empty((9, work.shape[0]))
+    binding = np.empty(work.shape[0], dtype=np.int64)
+    for i in range(work.shape[0]):
+        (table[0, i], table[1, i], table[2, i], table[3, i], table[4, i], table[5, i], table[6, i], table[7, i],
+         table[8, i], binding[i]) = _thermal_row(work[i], specific_work[i], mean_power[i], peak_power[i], matching[i],
+                                                 fraction, mass, body_specific_heat, effusivity_sum, work_limit,
+                                                 power_limit)
+    return table, binding
 
 
 def friction_outside_material(synchroniser, cone_friction=None):
@@ -396,6 +452,7 @@ __all__ = [
     "ring_heat_fraction",
     "ring_mass",
     "thermal_effusivity",
+    "thermal_constants",
     "thermal_metrics",
     "thermal_result",
 ]
