@@ -63,6 +63,12 @@ def output_speed_rpm(transmission: Transmission, shift: str, *, engine_speed_rpm
         The target output shaft's speed itself [rpm].
     """
     engaged, target = transmission.shift_pair(shift)
+    return _output_speed_rpm(transmission, engaged, target, engine_speed_rpm, vehicle_speed_kmh, output_speed_rpm)
+
+
+def _output_speed_rpm(transmission: Transmission, engaged: int, target: int, engine_speed_rpm, vehicle_speed_kmh,
+                      output_speed_rpm) -> float:
+    """:func:`output_speed_rpm` of a parsed shift (:meth:`Transmission.shift_pair` done once by the caller)."""
     given = {name: value for name, value in (("engine_speed_rpm", engine_speed_rpm), ("vehicle_speed_kmh", vehicle_speed_kmh),
                                              ("output_speed_rpm", output_speed_rpm)) if value is not None}
     if len(given) > 1:
@@ -85,13 +91,19 @@ def output_speed_rpm(transmission: Transmission, shift: str, *, engine_speed_rpm
         if not low <= value <= high:
             raise TransmissionError([(name, f"= {value:g}: must be between {low:g} and {high:g} rpm")])
         speed = value
-    check_engine_range(transmission, shift, speed, name, value)
+    problem = _range_problem(transmission, engaged, target, speed, value)
+    if problem:
+        raise TransmissionError([(name, problem)])
     return speed
 
 
 def engine_speeds_rpm(transmission: Transmission, shift: str, output_speed: float) -> tuple[float, float]:
     """(engine before the shift, engine after it) [rpm] at a target output speed [rpm]."""
     engaged, target = transmission.shift_pair(shift)
+    return _engine_speeds_rpm(transmission, engaged, target, output_speed)
+
+
+def _engine_speeds_rpm(transmission: Transmission, engaged: int, target: int, output_speed: float) -> tuple[float, float]:
     return (output_speed * engine_per_output(transmission, engaged, target),
             output_speed * transmission.gear(target).ratio)
 
@@ -102,15 +114,15 @@ def check_engine_range(transmission: Transmission, shift: str, output_speed: flo
 
     ``name`` and ``value`` are the keyword the user gave and its value, named in the one-line refusal.
     """
-    problem = _range_problem(transmission, shift, output_speed, output_speed if value is None else value)
+    engaged, target = transmission.shift_pair(shift)
+    problem = _range_problem(transmission, engaged, target, output_speed, output_speed if value is None else value)
     if problem:
         raise TransmissionError([(name, problem)])
 
 
-def _range_problem(transmission: Transmission, shift: str, output_speed: float, shown: float) -> str:
+def _range_problem(transmission: Transmission, engaged: int, target: int, output_speed: float, shown: float) -> str:
     """``"= 2500: puts the engine at 8625 rpm in gear 1 before the shift; ..."``, or ``""`` inside the range."""
-    engaged, target = transmission.shift_pair(shift)
-    before, after = engine_speeds_rpm(transmission, shift, output_speed)
+    before, after = _engine_speeds_rpm(transmission, engaged, target, output_speed)
     low, high = transmission.engine.idle_speed_rpm, transmission.engine.max_speed_rpm
     for speed, when in ((before, f"in gear {engaged} before the shift"), (after, f"in gear {target} after the shift")):
         if not (low <= speed <= high) or not math.isfinite(speed):

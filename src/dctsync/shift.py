@@ -9,6 +9,7 @@ including the classical Socin & Walters estimate beside the simulation (paper eq
 from __future__ import annotations
 
 import math
+import operator
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -102,6 +103,44 @@ def _socin_walters_over(inertia, speed_change, cone_torque_value, drag_aiding, p
     return time, energy
 
 
+class _Deferred:
+    """A value still to build: ``function(*arguments)``, called once on first access (:class:`_OnAccess`)."""
+
+    __slots__ = ("function", "arguments")
+
+    def __init__(self, function, *arguments):
+        self.function, self.arguments = function, arguments
+
+    def __reduce__(self):  # picklable while deferred: the module-level function and its arrays
+        return (_Deferred, (self.function, *self.arguments))
+
+
+class _OnAccess:
+    """A dataclass field (list or dict) that may be given as a :class:`_Deferred`, built when first read.
+
+    :func:`simulate_shift` gives its events and metrics so: building their dicts is half of its Python
+    time, which a caller that reads neither (a timing loop, a search on the outcome) never pays. Read,
+    compared, copied or pickled, the field is the plain value it always was; omitted (or None), an empty one.
+    """
+
+    def __init__(self, empty):
+        self.empty = empty
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return None  # the dataclass default: __set__ makes it a new empty value
+        value = instance.__dict__[self.name]
+        if type(value) is _Deferred:
+            value = instance.__dict__[self.name] = value.function(*value.arguments)
+        return value
+
+    def __set__(self, instance, value):
+        instance.__dict__[self.name] = self.empty() if value is None else value
+
+
 @dataclass
 class ShiftResult:
     """Outcome, events, trace and metrics of one engagement (SI inside, units in names)."""
@@ -113,8 +152,8 @@ class ShiftResult:
     engine: str
     outcome: str
     reason: str
-    events: list = field(default_factory=list)
-    metrics: dict = field(default_factory=dict)
+    events: list = _OnAccess(list)
+    metrics: dict = _OnAccess(dict)
     trace: object = None  # pandas.DataFrame when recorded
     #: Why the drag was computed outside a model's declared validity (dctsync.validity); empty if not.
     extrapolation_reasons: list = field(default_factory=list)
@@ -394,34 +433,40 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     """
     key = (id(transmission), shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
            sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s)
-    # Plain values only: their equality is that of the floats every check reads (a dict or an array is not hashable).
-    prepared = _PREPARED.get(key) if _PLAIN_TYPES.issuperset(map(type, key[1:])) else None
+    try:
+        prepared = _PREPARED[key]
+    except (KeyError, TypeError):  # TypeError: an unhashable argument (a mapping, an array), never cached
+        prepared = None
     if prepared is None or prepared.transmission is not transmission:
         prepared = _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
                             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine,
                             time_limit_s)
         if _PLAIN_TYPES.issuperset(map(type, key[1:])):
+            if len(_PREPARED) >= _PREPARED_SIZE:
+                _PREPARED.clear()
             _PREPARED[key] = prepared
-            if len(_PREPARED) > _PREPARED_SIZE:
-                _PREPARED.popitem(last=False)
-    else:
-        _PREPARED.move_to_end(key)
-    model, P = prepared.model, prepared.P
+    model, P = prepared.model, prepared.P.copy()  # the entry's stays as built whatever an integrator does
     integrator = compiled if engine == "compiled" else reference
     outcome, C, final_state, times, states, phases, n = integrator.simulate(
         prepared.initial_speed, P, prepared.arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
-    metrics, thermal_limit = _metrics(prepared, P, C, outcome, final_state)
+    row = _engagement_row(P, C, final_state, int(outcome), *prepared.row_constants)
     result = ShiftResult(
         shift=prepared.shift, target_gear=prepared.target, engaged_gear=prepared.engaged,
         temperature_c=prepared.temperature_c, engine=engine, outcome=hybrid.OUTCOMES[int(outcome)],
-        reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_events(C), metrics=metrics,
-        extrapolation_reasons=list(prepared.notes), thermal_limit=thermal_limit,
-        force_profile={key: (list(value) if isinstance(value, list) else value)
-                       for key, value in prepared.force_profile.items()},
+        reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_Deferred(_events, C), metrics=_Deferred(_metrics, row),
+        extrapolation_reasons=list(prepared.notes), thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
+        force_profile=_force_profile_copy(prepared.force_profile),
     )
     if record:
         result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None)
     return result
+
+
+def _force_profile_copy(record: dict) -> dict:
+    """A fresh :func:`force_profile_record` (callers may edit theirs): only a table law holds lists."""
+    if record["law"] != "table":
+        return dict(record)
+    return {key: (list(value) if isinstance(value, list) else value) for key, value in record.items()}
 
 
 @dataclass(frozen=True)
@@ -444,8 +489,10 @@ class _Prepared:
     row_constants: tuple
 
 
-#: Prepared calls by their arguments (:func:`simulate_shift`), least recently used first.
-_PREPARED: OrderedDict = OrderedDict()
+#: Prepared calls by their arguments (:func:`simulate_shift`). Only calls whose arguments are all of
+#: :data:`_PLAIN_TYPES` are stored; a later call hits an entry only with equal arguments, which every
+#: check reads as the same floats (an equal ``numpy.float64`` or ``1`` for ``1.0`` prepares the same run).
+_PREPARED: dict = {}
 _PREPARED_SIZE = 256
 _PLAIN_TYPES = frozenset((str, int, float, type(None)))
 
@@ -456,8 +503,8 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
     engaged, target = transmission.shift_pair(shift)
     transmission.check_temperature(temperature_c)
     temperature_c = float(temperature_c)
-    output_speed_rpm = operating.output_speed_rpm(transmission, f"{engaged}-{target}", engine_speed_rpm=engine_speed_rpm,
-                                                  vehicle_speed_kmh=vehicle_speed_kmh, output_speed_rpm=output_speed_rpm)
+    output_speed_rpm = operating._output_speed_rpm(transmission, engaged, target, engine_speed_rpm, vehicle_speed_kmh,
+                                                   output_speed_rpm)
     actuator = force_law(transmission, force_profile)
     if sleeve_force_n is not None:
         sleeve_force_n = _within("sleeve_force_n", sleeve_force_n, *Transmission.plausible_range("actuator.sleeve_force_n"), "N")
@@ -519,22 +566,27 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c):
     return model, free_wheel, _MODELS[key][3]
 
 
+#: (label, name) of the phases whose entry times C holds, from phase 1 on (:func:`_events`).
+_EVENT_PHASES = tuple((hybrid.PHASE_LABELS[phase], hybrid.PHASE_NAMES[phase]) for phase in range(1, 8))
+
+
 def _events(C):
     entered = C[hybrid.C_ENTRY_TIME + 1:hybrid.C_ENTRY_TIME + 8].tolist()
-    events = [{"phase": hybrid.PHASE_LABELS[phase], "name": hybrid.PHASE_NAMES[phase], "time_s": time}
-              for phase, time in enumerate(entered, start=1) if time >= 0.0]
-    events.sort(key=lambda event: event["time_s"])
+    events = sorted(({"phase": label, "name": name, "time_s": time}
+                     for (label, name), time in zip(_EVENT_PHASES, entered) if time >= 0.0), key=_event_time)
     events.append({"phase": "end", "name": "end", "time_s": float(C[hybrid.C_END_TIME])})
     return events
 
 
-def _metrics(prepared, P, C, outcome, integrator_final):
-    """``(metrics, thermal_limit)`` of one run: :data:`METRIC_NAMES`, the thermal ones, then the flag."""
-    row = _engagement_row(P, C, integrator_final, int(outcome), *prepared.row_constants)
-    values = row.tolist()
-    metrics = dict(zip(_ROW_NAMES, values))
+_event_time = operator.itemgetter("time_s")
+
+
+def _metrics(row):
+    """:attr:`ShiftResult.metrics` from a row of :func:`_engagement_row`: :data:`METRIC_NAMES`, the thermal ones, the flag."""
+    metrics = _METRICS_TEMPLATE.copy()  # the keys in order, presized: cheaper than a dict built from nothing
+    metrics.update(zip(_ROW_NAMES, row.tolist()))
     metrics["thermal_limit_exceeded"] = metrics["thermal_margin"] < 0.0
-    return metrics, thermal._BINDING_NAMES[int(values[-1])]
+    return metrics
 
 
 #: The metrics of the compiled row (:func:`metrics_table`), in its order; :attr:`ShiftResult.metrics`
@@ -678,6 +730,8 @@ def _metrics_row(P, C, y, i, initial_speed, outcome, area_mm2, engine_speed, pap
 
 #: The values :func:`_engagement_row` returns, in order (its last value is the binding limit's code).
 _ROW_NAMES = METRIC_NAMES + thermal.THERMAL_METRIC_NAMES
+_METRICS_TEMPLATE = dict.fromkeys(_ROW_NAMES + ("thermal_limit_exceeded",), math.nan)
+_THERMAL_LIMIT_NAMES = tuple(thermal._BINDING_NAMES)
 _WORK, _SPECIFIC_WORK, _MEAN_POWER, _PEAK_POWER, _MATCHING = (METRIC_NAMES.index(name) for name in (
     "cone_friction_work_j", "specific_friction_work_j_mm2", "mean_friction_power_w_mm2", "peak_friction_power_w_mm2",
     "speed_matching_time_s"))
