@@ -284,3 +284,29 @@ def test_sweep_flags_a_cone_friction_outside_the_material_range_per_sample():
     frame = runner.compute_chunk(runner.Job(study, study.load_transmission()), 0)
     assert list(frame["extrapolated"]) == [False, False, True]
     assert frame["thermal_margin"].iloc[:2].between(0.0, 1.0).all()  # at 0.079 the ring no longer blocks
+
+
+def test_thermal_metrics_of_arrays_equal_the_one_row_path_at_every_edge():
+    # The sweeps' array path and simulate_shift's one-row path are one compiled row: identical results,
+    # NaN, negative work, unfinished matching (NaN time) and a tie of the two margins included.
+    from dctsync.transmission import reference_transmission
+
+    sync = reference_transmission().gear(3).synchroniser
+    material = thermal.cone_material(sync.cone_material)
+    q_limit, p_limit = material.specific_friction_work_limit_j_mm2, material.friction_power_limit_w_mm2
+    rows = [(3.0, 0.01, 0.2, 0.2, 0.04), (3.0, 0.01, 0.05, 0.2, np.nan), (3.0, 2.0 * q_limit, 0.05, 0.2, np.nan),
+            (np.nan, np.nan, np.nan, np.nan, np.nan), (-1.0, -0.001, -0.01, 0.0, 0.0), (3.0, 0.5 * q_limit, 0.5 * p_limit, 0.3, 0.02)]
+    names = ("cone_friction_work_j", "specific_friction_work_j_mm2", "mean_friction_power_w_mm2", "peak_friction_power_w_mm2",
+             "speed_matching_time_s")
+    table = thermal.thermal_metrics(sync, {name: np.array(column) for name, column in zip(names, zip(*rows))})
+    for i, row in enumerate(rows):
+        one, binding = thermal.thermal_result(sync, dict(zip(names, row)))
+        assert binding == table["thermal_limit"][i]
+        assert one["thermal_limit_exceeded"] == table["thermal_limit_exceeded"][i]
+        for name in thermal.THERMAL_METRIC_NAMES:
+            assert np.array_equal(one[name], table[name][i], equal_nan=True), (i, name)
+    assert list(table["thermal_limit"]) == ["friction_power", "friction_power", "specific_friction_work", "",
+                                            "specific_friction_work", "specific_friction_work"]  # the last a tie
+    assert table["thermal_margin"][-1] == pytest.approx(0.5, rel=1e-15)
+    assert np.isnan(table["specific_friction_work_margin"][1]) and table["specific_friction_work_margin"][2] == pytest.approx(-1.0)
+    assert np.isnan(table["flash_temperature_rise_k"][[1, 3, 4]]).all() and table["flash_temperature_rise_k"][0] > 0.0
