@@ -98,3 +98,19 @@ def test_an_equal_argument_of_another_type_hits_the_same_run(reference):
         other = simulate_shift(reference, "5-4", temperature, 1500, record=False)
         assert type(other.temperature_c) is float
         assert _same(_record(other), _record(base))
+
+
+def test_the_run_slots_on_a_cached_parameter_vector_give_the_plain_run(reference):
+    # One vector per force is kept per drag model; alignment, constant drag and time limit are written per run.
+    def both(**kw):
+        fast = simulate_shift(reference, "4-3", 40.0, 1500.0, record=False, **kw)
+        plain = simulate_shift(reference, "4-3", 40.0, 1500.0, record=False, force_profile={"law": "constant"}, **kw)
+        return _record(fast), _record(plain)
+
+    default = both()
+    for kw in (dict(dog_alignment=0.2), dict(drag=-2.0), dict(time_limit_s=0.004), dict(sleeve_force_n=300.0, dog_alignment=0.9)):
+        fast, plain = both(**kw)
+        assert _same(fast, plain), kw
+        assert not _same(fast, default[1]), kw  # the argument reached the run
+    shift_module._PREPARED.clear()
+    assert _same(both()[0], default[1])  # the kept vector is unchanged by the runs written from it

@@ -367,15 +367,19 @@ def shift_parameters(transmission: Transmission, target: int, sleeve_speed: floa
     P[hybrid.P_DOG_INDEX] = _chamfer_torque_kernel(force, sync.dog_radius, sync.dog_chamfer_friction, dog_angle)
     P[hybrid.P_PITCH] = 2.0 * math.pi / sync.dog_teeth
     P[hybrid.P_WINDOW_HALF] = 0.5 * sync.dog_window_fraction
-    P[hybrid.P_ALIGNMENT] = dog_alignment
     P[hybrid.P_CLASH_SLIP] = sync.clash_slip_rpm * RPM
     P[hybrid.P_ENGAGE_TRAVEL] = sync.engagement_travel_mm / 1000.0
-    P[hybrid.P_TIME_LIMIT] = time_limit_s
-    if drag is not None:
-        P[hybrid.P_CONSTANT_FLAG] = 1.0
-        P[hybrid.P_CONSTANT_DRAG] = drag
     force_law_slots(actuator, P)
+    _run_slots(P, dog_alignment, drag, time_limit_s)
     return P
+
+
+def _run_slots(P: np.ndarray, dog_alignment: float, drag, time_limit_s: float) -> None:
+    """The slots of ``P`` that neither the transmission nor the actuator fix (:func:`shift_parameters`)."""
+    P[hybrid.P_ALIGNMENT] = dog_alignment
+    P[hybrid.P_TIME_LIMIT] = time_limit_s
+    P[hybrid.P_CONSTANT_FLAG] = 0.0 if drag is None else 1.0
+    P[hybrid.P_CONSTANT_DRAG] = 0.0 if drag is None else drag
 
 
 def simulate_shift(transmission: Transmission, shift: str, temperature_c: float = 40.0,
@@ -516,15 +520,15 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
     if engine not in ("compiled", "reference"):
         raise ValueError(f"engine = {engine!r}: must be 'compiled' or 'reference'")
     sleeve_speed = output_speed_rpm * RPM
-    model, free_wheel, notes = _drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
+    model, free_wheel, notes, parameters = _drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
     if initial_target_speed_rpm is None:
         if isinstance(free_wheel, NoEquilibriumError):
             raise free_wheel
         initial_speed = free_wheel
     else:
         initial_speed = _within("initial_target_speed_rpm", initial_target_speed_rpm, -20000.0, 20000.0, "rpm") * RPM
-    P = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
-                         dog_alignment=float(dog_alignment), drag=drag, time_limit_s=time_limit_s, actuator=actuator)
+    P = _parameters(transmission, target, sleeve_speed, sleeve_force_n, float(dog_alignment), drag, time_limit_s,
+                    actuator, parameters)
     energy_scale = 0.5 * P[hybrid.P_INERTIA] * (initial_speed - sleeve_speed) ** 2
     if initial_speed not in notes:  # the fluid and range checks cost more than the engine: once per start speed
         if len(notes) >= _NOTES_PER_MODEL:
@@ -545,8 +549,9 @@ _NOTES_PER_MODEL = 64
 
 
 def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c):
-    """The shift's drag model, free-wheeling speed (or the error saying there is none) and its
-    validity notes by start speed (``{speed: notes}``, filled by :func:`simulate_shift`), cached.
+    """The shift's drag model, free-wheeling speed (or the error saying there is none), its validity
+    notes by start speed (``{speed: notes}``, filled by :func:`simulate_shift`) and its parameter
+    vectors by force (``{force: P}``, filled by :func:`_parameters`), cached.
 
     Transmissions are immutable, so the key holds the object itself (not only its id).
     """
@@ -554,16 +559,33 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c):
     entry = _MODELS.get(key)
     if entry is not None and entry[0] is transmission:
         _MODELS.move_to_end(key)
-        return entry[1], entry[2], entry[3]
+        return entry[1:]
     model = build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
     try:
         free_wheel = solve_free_wheel(model)
     except NoEquilibriumError as error:
         free_wheel = error
-    _MODELS[key] = (transmission, model, free_wheel, {})
+    _MODELS[key] = entry = (transmission, model, free_wheel, {}, {})
     if len(_MODELS) > _MODEL_CACHE_SIZE:
         _MODELS.popitem(last=False)
-    return model, free_wheel, _MODELS[key][3]
+    return entry[1:]
+
+
+def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignment, drag, time_limit_s, actuator,
+                cache: dict) -> np.ndarray:
+    """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the model
+    cache entry's, by force) when the actuator is the transmission's; the run's slots written afresh."""
+    if actuator is not transmission.actuator:
+        return shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
+                                dog_alignment=dog_alignment, drag=drag, time_limit_s=time_limit_s, actuator=actuator)
+    if sleeve_force_n not in cache:
+        if len(cache) >= _NOTES_PER_MODEL:
+            cache.clear()
+        cache[sleeve_force_n] = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
+                                                 actuator=actuator)
+    P = cache[sleeve_force_n].copy()
+    _run_slots(P, dog_alignment, drag, time_limit_s)
+    return P
 
 
 #: (label, name) of the phases whose entry times C holds, from phase 1 on (:func:`_events`).
