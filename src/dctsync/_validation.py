@@ -34,7 +34,9 @@ def as_float_array(name: str, value, allowed: str = "a finite number") -> np.nda
 
 def finite(name: str, value, allowed: str = "a finite number") -> np.ndarray:
     """Any finite number (speeds, torques: either sign)."""
-    if type(value) is float and math.isfinite(value):  # the common case, without the array reductions
+    # A Python float, the common case, is checked without the array machinery; a refusal takes the
+    # array path below, so its message is the same either way (here and in the checks that follow).
+    if type(value) is float and math.isfinite(value):
         return np.asarray(value)
     array = as_float_array(name, value, allowed)
     if not np.isfinite(array).all():
@@ -44,6 +46,8 @@ def finite(name: str, value, allowed: str = "a finite number") -> np.ndarray:
 
 def positive(name: str, value) -> np.ndarray:
     """Strictly positive and finite (radii, clearances, viscosities, densities)."""
+    if type(value) is float and math.isfinite(value) and value > 0.0:
+        return np.asarray(value)
     array = finite(name, value)
     if (array <= 0.0).any():
         raise ValueError(f"{name} = {_describe(value)}: must be greater than 0")
@@ -52,6 +56,8 @@ def positive(name: str, value) -> np.ndarray:
 
 def non_negative(name: str, value) -> np.ndarray:
     """Zero or positive and finite (loads, flow rates, friction coefficients)."""
+    if type(value) is float and math.isfinite(value) and value >= 0.0:
+        return np.asarray(value)
     array = finite(name, value)
     if (array < 0.0).any():
         raise ValueError(f"{name} = {_describe(value)}: must be greater than or equal to 0")
@@ -60,7 +66,7 @@ def non_negative(name: str, value) -> np.ndarray:
 
 def in_range(name: str, value, low: float, high: float, unit: str = "") -> np.ndarray:
     """Inside the closed interval [low, high]."""
-    if type(value) is float and math.isfinite(value) and low <= value <= high:  # the common case, cheaply
+    if type(value) is float and math.isfinite(value) and low <= value <= high:
         return np.asarray(value)
     suffix = f" {unit}" if unit else ""
     array = finite(name, value, f"a finite number between {low:g} and {high:g}{suffix}")
@@ -81,6 +87,8 @@ def greater_than(name: str, value, other_name: str, other) -> None:
 
 def open_interval(name: str, value, low: float, high: float, unit: str = "") -> np.ndarray:
     """Strictly inside ``(low, high)`` (a pressure angle in (0, pi/2))."""
+    if type(value) is float and math.isfinite(value) and low < value < high:
+        return np.asarray(value)
     suffix = f" {unit}" if unit else ""
     array = finite(name, value, f"a finite number strictly between {low:g} and {high:g}{suffix}")
     if ((array <= low) | (array >= high)).any():
@@ -92,6 +100,8 @@ def open_interval(name: str, value, low: float, high: float, unit: str = "") -> 
 
 def at_least(name: str, value, low: float, why: str = "") -> np.ndarray:
     """``value >= low`` and finite (a gear ratio u = z2/z1 >= 1)."""
+    if type(value) is float and math.isfinite(value) and value >= low:
+        return np.asarray(value)
     array = finite(name, value)
     if (array < low).any():
         reason = f" ({why})" if why else ""
@@ -103,6 +113,8 @@ def at_least(name: str, value, low: float, why: str = "") -> np.ndarray:
 
 def above(name: str, value, low: float, why: str = "") -> np.ndarray:
     """``value > low`` and finite (an addendum modification above -1)."""
+    if type(value) is float and math.isfinite(value) and value > low:
+        return np.asarray(value)
     array = finite(name, value)
     if (array <= low).any():
         reason = f" ({why})" if why else ""
