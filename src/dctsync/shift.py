@@ -594,8 +594,9 @@ _EVENT_PHASES = tuple((hybrid.PHASE_LABELS[phase], hybrid.PHASE_NAMES[phase]) fo
 
 def _events(C):
     entered = C[hybrid.C_ENTRY_TIME + 1:hybrid.C_ENTRY_TIME + 8].tolist()
-    events = sorted(({"phase": label, "name": name, "time_s": time}
-                     for (label, name), time in zip(_EVENT_PHASES, entered) if time >= 0.0), key=_event_time)
+    events = [{"phase": label, "name": name, "time_s": time} for (label, name), time in zip(_EVENT_PHASES, entered)
+              if time >= 0.0]
+    events.sort(key=_event_time)
     events.append({"phase": "end", "name": "end", "time_s": float(C[hybrid.C_END_TIME])})
     return events
 
