@@ -638,9 +638,10 @@ def metrics_table(model, area_mm2: float, P: np.ndarray, C: np.ndarray, y: np.nd
     """Every metric of :data:`METRIC_NAMES` for rows of engagements, one array per name.
 
     ``P``, ``C`` and ``y`` hold one engagement per row (parameters, final context and final state
-    of :func:`dctsync.engine.compiled.simulate`); :func:`simulate_shift` uses one row, the sweeps
-    many. Each row is computed by one compiled function (:func:`_metrics_row`), so one engagement
-    costs microseconds, not the ~100 numpy calls of a vectorised table.
+    of :func:`dctsync.engine.compiled.simulate`), the sweeps' many. Each row is computed by one
+    compiled function (:func:`_metrics_row`), so one engagement costs microseconds, not the ~100
+    numpy calls of a vectorised table; :func:`simulate_shift` calls it with the thermal row in one
+    compiled call (:func:`_engagement_row`).
     """
     table = _metrics_rows(np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(C, dtype=float),
                           np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(initial_speed, dtype=float),
