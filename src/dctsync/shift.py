@@ -9,6 +9,7 @@ including the classical Socin & Walters estimate beside the simulation (paper eq
 from __future__ import annotations
 
 import math
+import operator
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -102,6 +103,44 @@ def _socin_walters_over(inertia, speed_change, cone_torque_value, drag_aiding, p
     return time, energy
 
 
+class _Deferred:
+    """A value still to build: ``function(*arguments)``, called once on first access (:class:`_OnAccess`)."""
+
+    __slots__ = ("function", "arguments")
+
+    def __init__(self, function, *arguments):
+        self.function, self.arguments = function, arguments
+
+    def __reduce__(self):  # picklable while deferred: the module-level function and its arrays
+        return (_Deferred, (self.function, *self.arguments))
+
+
+class _OnAccess:
+    """A dataclass field (list or dict) that may be given as a :class:`_Deferred`, built when first read.
+
+    :func:`simulate_shift` gives its events and metrics so: building their dicts is half of its Python
+    time, which a caller that reads neither (a timing loop, a search on the outcome) never pays. Read,
+    compared, copied or pickled, the field is the plain value it always was; omitted (or None), an empty one.
+    """
+
+    def __init__(self, empty):
+        self.empty = empty
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return None  # the dataclass default: __set__ makes it a new empty value
+        value = instance.__dict__[self.name]
+        if type(value) is _Deferred:
+            value = instance.__dict__[self.name] = value.function(*value.arguments)
+        return value
+
+    def __set__(self, instance, value):
+        instance.__dict__[self.name] = self.empty() if value is None else value
+
+
 @dataclass
 class ShiftResult:
     """Outcome, events, trace and metrics of one engagement (SI inside, units in names)."""
@@ -113,8 +152,8 @@ class ShiftResult:
     engine: str
     outcome: str
     reason: str
-    events: list = field(default_factory=list)
-    metrics: dict = field(default_factory=dict)
+    events: list = _OnAccess(list)
+    metrics: dict = _OnAccess(dict)
     trace: object = None  # pandas.DataFrame when recorded
     #: Why the drag was computed outside a model's declared validity (dctsync.validity); empty if not.
     extrapolation_reasons: list = field(default_factory=list)
@@ -328,15 +367,19 @@ def shift_parameters(transmission: Transmission, target: int, sleeve_speed: floa
     P[hybrid.P_DOG_INDEX] = _chamfer_torque_kernel(force, sync.dog_radius, sync.dog_chamfer_friction, dog_angle)
     P[hybrid.P_PITCH] = 2.0 * math.pi / sync.dog_teeth
     P[hybrid.P_WINDOW_HALF] = 0.5 * sync.dog_window_fraction
-    P[hybrid.P_ALIGNMENT] = dog_alignment
     P[hybrid.P_CLASH_SLIP] = sync.clash_slip_rpm * RPM
     P[hybrid.P_ENGAGE_TRAVEL] = sync.engagement_travel_mm / 1000.0
-    P[hybrid.P_TIME_LIMIT] = time_limit_s
-    if drag is not None:
-        P[hybrid.P_CONSTANT_FLAG] = 1.0
-        P[hybrid.P_CONSTANT_DRAG] = drag
     force_law_slots(actuator, P)
+    _run_slots(P, dog_alignment, drag, time_limit_s)
     return P
+
+
+def _run_slots(P: np.ndarray, dog_alignment: float, drag, time_limit_s: float) -> None:
+    """The slots of ``P`` that neither the transmission nor the actuator fix (:func:`shift_parameters`)."""
+    P[hybrid.P_ALIGNMENT] = dog_alignment
+    P[hybrid.P_TIME_LIMIT] = time_limit_s
+    P[hybrid.P_CONSTANT_FLAG] = 0.0 if drag is None else 1.0
+    P[hybrid.P_CONSTANT_DRAG] = 0.0 if drag is None else drag
 
 
 def simulate_shift(transmission: Transmission, shift: str, temperature_c: float = 40.0,
@@ -392,11 +435,80 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     -------
     ShiftResult
     """
+    key = (id(transmission), shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+           sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s)
+    try:
+        prepared = _PREPARED[key]
+    except (KeyError, TypeError):  # TypeError: an unhashable argument (a mapping, an array), never cached
+        prepared = None
+    if prepared is None or prepared.transmission is not transmission:
+        prepared = _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+                            sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine,
+                            time_limit_s)
+        if _PLAIN_TYPES.issuperset(map(type, key[1:])):
+            if len(_PREPARED) >= _PREPARED_SIZE:
+                _PREPARED.clear()
+            _PREPARED[key] = prepared
+    model, P = prepared.model, prepared.P.copy()  # the entry's stays as built whatever an integrator does
+    integrator = compiled if engine == "compiled" else reference
+    outcome, C, final_state, times, states, phases, n = integrator.simulate(
+        prepared.initial_speed, P, prepared.arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
+    row = _engagement_row(P, C, final_state, int(outcome), *prepared.row_constants)
+    result = ShiftResult(
+        shift=prepared.shift, target_gear=prepared.target, engaged_gear=prepared.engaged,
+        temperature_c=prepared.temperature_c, engine=engine, outcome=hybrid.OUTCOMES[int(outcome)],
+        reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_Deferred(_events, C), metrics=_Deferred(_metrics, row),
+        extrapolation_reasons=list(prepared.notes), thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
+        force_profile=_force_profile_copy(prepared.force_profile),
+    )
+    if record:
+        result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None)
+    return result
+
+
+def _force_profile_copy(record: dict) -> dict:
+    """A fresh :func:`force_profile_record` (callers may edit theirs): only a table law holds lists."""
+    if record["law"] != "table":
+        return dict(record)
+    return {key: (list(value) if isinstance(value, list) else value) for key, value in record.items()}
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """Everything of a :func:`simulate_shift` call that its arguments fix: checked once, kept in :data:`_PREPARED`."""
+
+    transmission: Transmission  # held, so the id in the key cannot be reused while the entry lives
+    shift: str
+    engaged: int
+    target: int
+    temperature_c: float
+    model: object
+    arrays: tuple
+    initial_speed: float
+    P: np.ndarray
+    atol: np.ndarray
+    notes: tuple
+    force_profile: dict
+    #: The scalar arguments of :func:`_engagement_row` after P, C, y and the outcome.
+    row_constants: tuple
+
+
+#: Prepared calls by their arguments (:func:`simulate_shift`). Only calls whose arguments are all of
+#: :data:`_PLAIN_TYPES` are stored; a later call hits an entry only with equal arguments, which every
+#: check reads as the same floats (an equal ``numpy.float64`` or ``1`` for ``1.0`` prepares the same run).
+_PREPARED: dict = {}
+_PREPARED_SIZE = 256
+_PLAIN_TYPES = frozenset((str, int, float, type(None)))
+
+
+def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s):
+    """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
     engaged, target = transmission.shift_pair(shift)
     transmission.check_temperature(temperature_c)
     temperature_c = float(temperature_c)
-    output_speed_rpm = operating.output_speed_rpm(transmission, f"{engaged}-{target}", engine_speed_rpm=engine_speed_rpm,
-                                                  vehicle_speed_kmh=vehicle_speed_kmh, output_speed_rpm=output_speed_rpm)
+    output_speed_rpm = operating._output_speed_rpm(transmission, engaged, target, engine_speed_rpm, vehicle_speed_kmh,
+                                                   output_speed_rpm)
     actuator = force_law(transmission, force_profile)
     if sleeve_force_n is not None:
         sleeve_force_n = _within("sleeve_force_n", sleeve_force_n, *Transmission.plausible_range("actuator.sleeve_force_n"), "N")
@@ -408,35 +520,27 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     if engine not in ("compiled", "reference"):
         raise ValueError(f"engine = {engine!r}: must be 'compiled' or 'reference'")
     sleeve_speed = output_speed_rpm * RPM
-    model, free_wheel, notes = _drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
+    model, free_wheel, notes, parameters = _drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
     if initial_target_speed_rpm is None:
         if isinstance(free_wheel, NoEquilibriumError):
             raise free_wheel
         initial_speed = free_wheel
     else:
         initial_speed = _within("initial_target_speed_rpm", initial_target_speed_rpm, -20000.0, 20000.0, "rpm") * RPM
-    P = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
-                         dog_alignment=float(dog_alignment), drag=drag, time_limit_s=time_limit_s, actuator=actuator)
-    integrator = compiled if engine == "compiled" else reference
+    P = _parameters(transmission, target, sleeve_speed, sleeve_force_n, float(dog_alignment), drag, time_limit_s,
+                    actuator, parameters)
     energy_scale = 0.5 * P[hybrid.P_INERTIA] * (initial_speed - sleeve_speed) ** 2
-    outcome, C, final_state, times, states, phases, n = integrator.simulate(
-        initial_speed, P, model.arrays, RTOL[engine], hybrid.absolute_tolerances(sleeve_speed, energy_scale), bool(record),
-        MAX_RECORDS)
-    result = ShiftResult(
-        shift=f"{engaged}-{target}", target_gear=target, engaged_gear=engaged, temperature_c=temperature_c,
-        engine=engine, outcome=hybrid.OUTCOMES[int(outcome)], reason=hybrid.REASONS[int(C[hybrid.C_REASON])],
-        force_profile=force_profile_record(actuator),
-    )
-    result.events = _events(C)
     if initial_speed not in notes:  # the fluid and range checks cost more than the engine: once per start speed
         if len(notes) >= _NOTES_PER_MODEL:
             notes.clear()
         notes[initial_speed] = validity_notes(transmission, model, initial_speed)
-    result.extrapolation_reasons = list(notes[initial_speed])
-    result.metrics, result.thermal_limit = _metrics(transmission, target, model, P, C, initial_speed, outcome, final_state)
-    if record:
-        result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None)
-    return result
+    synchroniser = transmission.gear(target).synchroniser
+    row_constants = (initial_speed, float(synchroniser.cone_area_mm2), float(model.engine_speed), model.variant == "paper",
+                     float(model.target_ratio), *thermal.thermal_constants(synchroniser))
+    return _Prepared(transmission=transmission, shift=f"{engaged}-{target}", engaged=engaged, target=target,
+                     temperature_c=temperature_c, model=model, arrays=model.arrays, initial_speed=initial_speed, P=P,
+                     atol=hybrid.absolute_tolerances(sleeve_speed, energy_scale), notes=tuple(notes[initial_speed]),
+                     force_profile=force_profile_record(actuator), row_constants=row_constants)
 
 
 _MODELS = OrderedDict()
@@ -445,8 +549,9 @@ _NOTES_PER_MODEL = 64
 
 
 def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c):
-    """The shift's drag model, free-wheeling speed (or the error saying there is none) and its
-    validity notes by start speed (``{speed: notes}``, filled by :func:`simulate_shift`), cached.
+    """The shift's drag model, free-wheeling speed (or the error saying there is none), its validity
+    notes by start speed (``{speed: notes}``, filled by :func:`simulate_shift`) and its parameter
+    vectors by force (``{force: P}``, filled by :func:`_parameters`), cached.
 
     Transmissions are immutable, so the key holds the object itself (not only its id).
     """
@@ -454,35 +559,57 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c):
     entry = _MODELS.get(key)
     if entry is not None and entry[0] is transmission:
         _MODELS.move_to_end(key)
-        return entry[1], entry[2], entry[3]
+        return entry[1:]
     model = build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
     try:
         free_wheel = solve_free_wheel(model)
     except NoEquilibriumError as error:
         free_wheel = error
-    _MODELS[key] = (transmission, model, free_wheel, {})
+    _MODELS[key] = entry = (transmission, model, free_wheel, {}, {})
     if len(_MODELS) > _MODEL_CACHE_SIZE:
         _MODELS.popitem(last=False)
-    return model, free_wheel, _MODELS[key][3]
+    return entry[1:]
+
+
+def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignment, drag, time_limit_s, actuator,
+                cache: dict) -> np.ndarray:
+    """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the model
+    cache entry's, by force) when the actuator is the transmission's; the run's slots written afresh."""
+    if actuator is not transmission.actuator:
+        return shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
+                                dog_alignment=dog_alignment, drag=drag, time_limit_s=time_limit_s, actuator=actuator)
+    if sleeve_force_n not in cache:
+        if len(cache) >= _NOTES_PER_MODEL:
+            cache.clear()
+        cache[sleeve_force_n] = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
+                                                 actuator=actuator)
+    P = cache[sleeve_force_n].copy()
+    _run_slots(P, dog_alignment, drag, time_limit_s)
+    return P
+
+
+#: (label, name) of the phases whose entry times C holds, from phase 1 on (:func:`_events`).
+_EVENT_PHASES = tuple((hybrid.PHASE_LABELS[phase], hybrid.PHASE_NAMES[phase]) for phase in range(1, 8))
 
 
 def _events(C):
-    events = []
-    for phase in range(1, 8):
-        entered = C[hybrid.C_ENTRY_TIME + phase]
-        if entered >= 0.0:
-            events.append({"phase": hybrid.PHASE_LABELS[phase], "name": hybrid.PHASE_NAMES[phase], "time_s": float(entered)})
-    events.sort(key=lambda event: event["time_s"])
+    entered = C[hybrid.C_ENTRY_TIME + 1:hybrid.C_ENTRY_TIME + 8].tolist()
+    events = [{"phase": label, "name": name, "time_s": time} for (label, name), time in zip(_EVENT_PHASES, entered)
+              if time >= 0.0]
+    events.sort(key=_event_time)
     events.append({"phase": "end", "name": "end", "time_s": float(C[hybrid.C_END_TIME])})
     return events
 
 
-def _metrics(transmission, target, model, P, C, initial_speed, outcome, integrator_final):
-    table = metrics_table(model, transmission.gear(target).synchroniser.cone_area_mm2, P[None, :], C[None, :],
-                          integrator_final[None, :], np.array([initial_speed]), np.array([outcome]))
-    metrics = {name: float(table[name][0]) for name in METRIC_NAMES}
-    heat, binding = thermal.thermal_result(transmission.gear(target).synchroniser, metrics)
-    return metrics | heat, binding
+_event_time = operator.itemgetter("time_s")
+
+
+def _metrics(row):
+    """:attr:`ShiftResult.metrics` from a row of :func:`_engagement_row`: :data:`METRIC_NAMES`, the thermal ones, the flag."""
+    metrics = _METRICS_TEMPLATE.copy()  # the keys in order, presized: cheaper than a dict built from nothing
+    metrics.update(zip(_ROW_NAMES, row.tolist()))
+    metrics["thermal_limit_exceeded"] = metrics["thermal_margin"] < 0.0
+    return metrics
 
 
 #: The metrics of the compiled row (:func:`metrics_table`), in its order; :attr:`ShiftResult.metrics`
@@ -511,9 +638,10 @@ def metrics_table(model, area_mm2: float, P: np.ndarray, C: np.ndarray, y: np.nd
     """Every metric of :data:`METRIC_NAMES` for rows of engagements, one array per name.
 
     ``P``, ``C`` and ``y`` hold one engagement per row (parameters, final context and final state
-    of :func:`dctsync.engine.compiled.simulate`); :func:`simulate_shift` uses one row, the sweeps
-    many. Each row is computed by one compiled function (:func:`_metrics_row`), so one engagement
-    costs microseconds, not the ~100 numpy calls of a vectorised table.
+    of :func:`dctsync.engine.compiled.simulate`), the sweeps' many. Each row is computed by one
+    compiled function (:func:`_metrics_row`), so one engagement costs microseconds, not the ~100
+    numpy calls of a vectorised table; :func:`simulate_shift` calls it with the thermal row in one
+    compiled call (:func:`_engagement_row`).
     """
     table = _metrics_rows(np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(C, dtype=float),
                           np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(initial_speed, dtype=float),
@@ -622,6 +750,32 @@ def _metrics_row(P, C, y, i, initial_speed, outcome, area_mm2, engine_speed, pap
     row[42] = C[i, hybrid.C_DOG_PEAK_FORCE]
     row[43] = row[42] / synchronising
     row[44] = C[i, hybrid.C_DOG_IMPULSE]
+
+
+#: The values :func:`_engagement_row` returns, in order (its last value is the binding limit's code).
+_ROW_NAMES = METRIC_NAMES + thermal.THERMAL_METRIC_NAMES
+_METRICS_TEMPLATE = dict.fromkeys(_ROW_NAMES + ("thermal_limit_exceeded",), math.nan)
+_THERMAL_LIMIT_NAMES = tuple(thermal._BINDING_NAMES)
+_WORK, _SPECIFIC_WORK, _MEAN_POWER, _PEAK_POWER, _MATCHING = (METRIC_NAMES.index(name) for name in (
+    "cone_friction_work_j", "specific_friction_work_j_mm2", "mean_friction_power_w_mm2", "peak_friction_power_w_mm2",
+    "speed_matching_time_s"))
+
+
+@numba.njit(cache=True)
+def _engagement_row(P, C, y, outcome, initial_speed, area_mm2, engine_speed, paper, target_ratio, fraction, mass,
+                    body_specific_heat, effusivity_sum, work_limit, power_limit):
+    """One run's :func:`metrics_table` row and :func:`dctsync.thermal.thermal_metrics` in one compiled call:
+    the values of :data:`_ROW_NAMES`, then the binding limit's code (``thermal._BINDING_NAMES``)."""
+    n = len(METRIC_NAMES)
+    out = np.empty((1, n + 10))
+    _metrics_row(P.reshape((1, P.size)), C.reshape((1, C.size)), y.reshape((1, y.size)), 0, initial_speed, outcome,
+                 area_mm2, engine_speed, paper, target_ratio, out)
+    row = out[0]
+    (row[n], row[n + 1], row[n + 2], row[n + 3], row[n + 4], row[n + 5], row[n + 6], row[n + 7], row[n + 8],
+     binding) = thermal._thermal_row(row[_WORK], row[_SPECIFIC_WORK], row[_MEAN_POWER], row[_PEAK_POWER], row[_MATCHING],
+                                     fraction, mass, body_specific_heat, effusivity_sum, work_limit, power_limit)
+    row[n + 9] = binding
+    return row
 
 
 def unique_times(times: np.ndarray) -> np.ndarray:
