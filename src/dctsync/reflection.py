@@ -200,6 +200,23 @@ LINEAR_TERM, BEARING_TERM, WINDAGE_TERM, CLUTCH_TERM, MESH_TERM = 1.0, 2.0, 3.0,
 # Term row: code, dk, dc, on the target idler (0/1), the target's own cone film (0/1), coefficients.
 _CODE, _DK, _DC, _IDLER, _FILM, _COEFFICIENTS = range(6)
 
+# The piecewise Chebyshev surrogate (issue 11 item 4, built by :mod:`dctsync.surrogate`). A surrogate
+# table is a drag table whose first term row is a SURROGATE_TERM header, followed by the exact terms
+# (evaluated outside the surrogate's speed range) and two SURROGATE_PANEL rows per panel, in
+# increasing speed: the first ``(code, low, high, c_0 .. c_n)`` the series of the net drag without the
+# mesh and without the target's own film, the second ``(code, centre, 2 / width, d_0 .. d_n)`` that of
+# the drags on the target idler without that film. The film (a linear term) and the mesh loss stay exact.
+SURROGATE_TERM, SURROGATE_PANEL = 6.0, 7.0
+#: Column of a panel row's first Chebyshev coefficient; a row holds the rest of the table's width.
+SURROGATE_FIRST_COEFFICIENT = 3
+#: Degree of each panel's Chebyshev series (16 for the table's 20 columns).
+SURROGATE_DEGREE = TABLE_COLUMNS - SURROGATE_FIRST_COEFFICIENT - 1
+# Header row: code, speed range [rad/s], first panel row, (the film column, kept 0), panel count, row of the
+# target's film term and of the mesh term (-1: none), stated error bound [N m], its two parts, exact
+# evaluations spent building it.
+(_S_LOW, _S_HIGH, _S_FIRST, _S_COUNT, _S_FILM_ROW, _S_MESH_ROW, _S_BOUND, _S_BOUND_TOTAL, _S_BOUND_IDLER,
+ _S_EVALUATIONS) = (1, 2, 3, 5, 6, 7, 8, 9, 10, 11)
+
 
 @numba.njit(cache=True)
 def _term_header(table, r, code, k, c, idler, film):
@@ -374,6 +391,58 @@ def fold_drag_tables(kind, dk, dc, params_all, on_idler, target_cone):
 
 
 @numba.njit(cache=True, inline="always")
+def _mesh_torque(omega, coefficient, carried):
+    """Tooth-friction loss at the target idler [N m]: ``coefficient |carried|`` against the idler's motion.
+
+    ``carried`` is what the idler passes on to the mesh, cone torque plus the idler's own drags [N m].
+    """
+    if omega == 0.0:
+        return 0.0
+    loss = coefficient * abs(carried)
+    return -loss if omega > 0.0 else loss
+
+
+@numba.njit(cache=True, inline="always")
+def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
+    """Net drag [N m] from the Chebyshev panels of the surrogate table whose header is row ``head``.
+
+    ``omega`` must lie in the header's speed range. The target's film and the mesh are the exact terms.
+    """
+    first = int(params[head, _S_FIRST])
+    lo = 0
+    hi = int(params[head, _S_COUNT]) - 1
+    while lo < hi:  # the last panel starting at or below omega
+        mid = (lo + hi + 1) >> 1
+        if params[first + 2 * mid, _S_LOW] <= omega:
+            lo = mid
+        else:
+            hi = mid - 1
+    rt = first + 2 * lo
+    ri = rt + 1
+    x = (omega - params[ri, 1]) * params[ri, 2]
+    x2 = 2.0 * x
+    # Clenshaw's recurrence on both series at once
+    t1 = t2 = i1 = i2 = 0.0
+    c = SURROGATE_FIRST_COEFFICIENT
+    for j in range(c + SURROGATE_DEGREE, c, -1):
+        t1, t2 = params[rt, j] + x2 * t1 - t2, t1
+        i1, i2 = params[ri, j] + x2 * i1 - i2, i1
+    total = params[rt, c] + x * t1 - t2
+    idler_drag = params[ri, c] + x * i1 - i2
+    a = _COEFFICIENTS
+    film = int(params[head, _S_FILM_ROW])
+    if film >= 0 and target_cone_film:
+        torque = params[film, a] * omega + params[film, a + 1]
+        total += torque
+        if params[film, _IDLER] != 0.0:
+            idler_drag += torque
+    mesh = int(params[head, _S_MESH_ROW])
+    if mesh >= 0:
+        total += _mesh_torque(omega, params[mesh, a], cone_torque + idler_drag)
+    return total
+
+
+@numba.njit(cache=True, inline="always")
 def net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone, scratch):
     """Net reflected drag at the target idler [N m] (positive accelerates it).
 
@@ -385,6 +454,10 @@ def net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idle
     if params.shape[0] == kind.shape[0]:
         return reflected_element_torques(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler,
                                          target_cone, scratch)
+    head = kind.shape[0]
+    if (params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]):
+        return _surrogate_drag(omega, cone_torque, target_cone_film, params, head)
+    # (outside the surrogate's range the exact terms below; its header and panel rows are skipped)
     total = 0.0
     idler_drag = 0.0
     mesh = -1
@@ -418,10 +491,9 @@ def net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idle
         total += torque
         if params[r, _IDLER] != 0.0:
             idler_drag += torque
-    if mesh >= 0 and omega != 0.0:
+    if mesh >= 0:
         # The mesh carries what the idler passes on: cone torque plus the idler's own drags.
-        loss = params[mesh, a] * abs(cone_torque + idler_drag)
-        total += -loss if omega > 0.0 else loss
+        total += _mesh_torque(omega, params[mesh, a], cone_torque + idler_drag)
     return total
 
 
