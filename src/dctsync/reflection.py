@@ -421,12 +421,12 @@ def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
     ri = rt + 1
     x = (omega - params[ri, 1]) * params[ri, 2]
     x2 = 2.0 * x
-    # Clenshaw's recurrence on both series at once
+    # Clenshaw's recurrence on both series at once (c_j - b_{j+2} first: off the b_{j+1} dependency chain)
     t1 = t2 = i1 = i2 = 0.0
     c = SURROGATE_FIRST_COEFFICIENT
     for j in range(c + SURROGATE_DEGREE, c, -1):
-        t1, t2 = params[rt, j] + x2 * t1 - t2, t1
-        i1, i2 = params[ri, j] + x2 * i1 - i2, i1
+        t1, t2 = (params[rt, j] - t2) + x2 * t1, t1
+        i1, i2 = (params[ri, j] - i2) + x2 * i1, i1
     total = params[rt, c] + x * t1 - t2
     idler_drag = params[ri, c] + x * i1 - i2
     a = _COEFFICIENTS

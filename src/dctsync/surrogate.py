@@ -110,10 +110,12 @@ def _chebyshev_matrix():
 
 @numba.njit(cache=True, inline="always")
 def _clenshaw(c, x):
+    """The series ``sum_k c_k T_k(x)``, in the order of the table's evaluation (:func:`reflection._surrogate_drag`)."""
     b1 = 0.0
     b2 = 0.0
+    x2 = 2.0 * x
     for j in range(c.shape[0] - 1, 0, -1):
-        b1, b2 = c[j] + 2.0 * x * b1 - b2, b1
+        b1, b2 = (c[j] - b2) + x2 * b1, b1
     return c[0] + x * b1 - b2
 
 
