@@ -121,7 +121,9 @@ def test_surrogate_is_flagged_and_never_the_default():
     assert np.array_equal(model.table, table)
     assert surrogate_model(surrogate) is surrogate
     assert np.array_equal(surrogate.params, model.params) and np.array_equal(surrogate.kinks, model.kinks)
-    assert not should_use_surrogate(1) and should_use_surrogate(1000)
+    assert not should_use_surrogate(1) and not should_use_surrogate(1, exact_cpu_s=1.0)
+    assert should_use_surrogate(1000) and should_use_surrogate(2, exact_cpu_s=1.0)
+    assert not should_use_surrogate(5, exact_cpu_s=1e-4)
 
 
 def test_free_wheel_on_the_surrogate():

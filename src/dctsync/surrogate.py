@@ -72,20 +72,28 @@ MIN_PANEL_FRACTION = 1e-9
 MAX_PANELS = 2048
 
 #: Uses of one model from which building its surrogate pays (see :func:`should_use_surrogate`).
-BREAK_EVEN_USES = 4
+BREAK_EVEN_USES = 8
+#: CPU time of a build [s]: 2.5-5.5 ms measured (about 1,500-3,400 exact evaluations; the most at -20 °C).
+BUILD_CPU_S = 4e-3
 
 _NODES = SURROGATE_DEGREE + 1
 _CHECKS = _NODES + 1
 
 
-def should_use_surrogate(uses: int) -> bool:
-    """Whether a model evaluated in ``uses`` engagements should get its surrogate.
+def should_use_surrogate(uses: int, exact_cpu_s: float | None = None) -> bool:
+    """Whether a model (one transmission, shift, temperature, output speed) should now get its surrogate.
 
-    Building it costs about as many exact net-drag evaluations as :data:`BREAK_EVEN_USES`
-    engagements save by using it (measured: see ``benchmarks/bench_engine.py``), so a model cache
-    builds it at that use of the same key and a grid study for a group of at least that many samples
-    at one (transmission, shift, temperature, output speed). Never for a single run.
+    ``uses`` counts the engagements run on the model, this one included. With ``exact_cpu_s``, the CPU
+    time those runs have spent on the exact table [s], the surrogate is built once that reaches
+    :data:`BUILD_CPU_S` (the ski-rental rule: the total never exceeds twice the cost of the best choice
+    made in hindsight). Without it, from :data:`BREAK_EVEN_USES` uses: the measured break-even of a full
+    engagement (4->3, 2->1 and 5->6 at 40 °C: the kernel saves 330-420 µs a run, 7-7.5 uses pay a build;
+    runs that end early, like those at -20 °C, save less: 45-75 uses). Never for a single run.
     """
+    if uses < 2:
+        return False
+    if exact_cpu_s is not None:
+        return exact_cpu_s >= BUILD_CPU_S
     return uses >= BREAK_EVEN_USES
 
 
