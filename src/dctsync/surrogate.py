@@ -13,10 +13,11 @@ switch.
 Each function is a Chebyshev series of degree :data:`dctsync.reflection.SURROGATE_DEGREE` on
 panels whose edges are the kinks, a panel being halved until its series meets the tolerance: first
 its last two coefficients, then its error against the exact terms at the extrema of the first
-neglected Chebyshev polynomial (between its nodes, both ends included). The surrogate's stated error bound is :data:`BOUND_SAFETY` times the
-worst of those measured errors (the mesh adds its coefficient times the idler part's). It covers the
-equilibrium bracket (:meth:`dctsync.reflection.ShiftDragModel.equilibrium_bracket`, which holds
-every speed of an engagement); outside it the table evaluates the exact terms, which it keeps.
+neglected Chebyshev polynomial (between its nodes, both ends included). The surrogate's stated
+error bound is :data:`BOUND_SAFETY` times the worst of those measured errors (the mesh adds its
+coefficient times the idler part's). It covers the equilibrium bracket
+(:meth:`dctsync.reflection.ShiftDragModel.equilibrium_bracket`, which holds every speed of an
+engagement); outside it the table evaluates the exact terms, which it keeps.
 
 The surrogate is a *table* (:func:`surrogate_table`): the engine, the free-wheel solver and every
 caller of ``net_drag`` use it unchanged. It pays only where one model is evaluated many times
@@ -264,7 +265,7 @@ def surrogate_table(model: ShiftDragModel) -> np.ndarray:
     out[head, _S_BOUND] = bound_total + abs(mesh_coefficient) * bound_idler
     out[head, _S_BOUND_TOTAL] = bound_total
     out[head, _S_BOUND_IDLER] = bound_idler
-    out[head, _S_EVALUATIONS] = evaluations + 2 * (edges.size - 1)
+    out[head, _S_EVALUATIONS] = evaluations + edges.size - 1  # (the scale: one per kink panel)
     c = SURROGATE_FIRST_COEFFICIENT
     for p in range(count):
         total_row, idler_row = out[first + 2 * p], out[first + 2 * p + 1]
