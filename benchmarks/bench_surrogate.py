@@ -3,7 +3,7 @@
 For the reference shifts at 40 °C, 1500 rpm (and ``--temperatures``), prints
 
 - the net drag in a compiled loop (``bench_engine._drag_loop``, 1000 speeds over ±50 % of the locked
-  speed, cone torque -40 N m, film off): ns per evaluation, exact table and surrogate table;
+  speed within the surrogate's range, cone torque -40 N m, film off): ns per evaluation, exact table and surrogate table;
 - the surrogate's build (:func:`dctsync.surrogate.surrogate_model`): CPU µs, exact evaluations, panels,
   stated bound and the worst error measured on 20,001 speeds of its range;
 - the compiled kernel (DP5(4), rtol 1e-9, summary only): µs per run on each table, the net-drag
@@ -60,7 +60,8 @@ def figures(shift, temperature_c, repeats, rounds):
             surrogate = surrogate_model(model)
         builds.append((time.process_time() - start) / max(1, repeats // 20))
     stats = surrogate_statistics(surrogate)
-    speeds = np.linspace(model.locked_speed * 0.5, model.locked_speed * 1.5, 1000)
+    speeds = np.linspace(max(stats["low"], 0.5 * model.locked_speed), min(stats["high"], 1.5 * model.locked_speed),
+                         1000)  # (outside the surrogate's range both tables are the exact terms)
     scratch = np.empty(model.kind.size)
     drag = {}
     kernel = {}
