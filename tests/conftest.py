@@ -24,3 +24,12 @@ def _reference_dict(reference):
 def reference_dict(_reference_dict):
     """A fresh, mutable copy of the reference transmission's file data."""
     return copy.deepcopy(_reference_dict)
+
+
+@pytest.fixture(autouse=True)
+def _exact_drag_unless_a_test_repeats_a_case():
+    """Each test starts with no drag surrogate built (``simulate_shift``'s policy counts runs per case):
+    a test sees the surrogate only if it repeats one case itself, as a user's script would."""
+    from dctsync import shift
+
+    shift._SURROGATE_USES.clear()

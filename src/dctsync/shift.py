@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import operator
+import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -33,6 +34,7 @@ from dctsync.reflection import (
     build_drag_model,
     solve_free_wheel,
 )
+from dctsync.surrogate import should_use_surrogate, surrogate_bound, surrogate_model
 from dctsync.synchroniser import _chamfer_force_factors_kernel, _chamfer_torque_kernel, _cone_torque_kernel
 from dctsync.transmission import FORCE_PROFILES, Actuator, Transmission, TransmissionError
 from dctsync.validity import validity_notes
@@ -162,6 +164,9 @@ class ShiftResult:
     thermal_limit: str = ""
     #: The actuator's force law and the parameters it reads (:func:`force_profile_record`).
     force_profile: dict = field(default_factory=lambda: {"law": "constant"})
+    #: The stated error bound of the drag surrogate the engine used [N m] (``simulate_shift(surrogate=)``);
+    #: None when the drag was the exact terms'.
+    drag_surrogate_bound_nm: float | None = None
 
     def resample(self, dt_s: float):
         """The trace on a fixed time step, with the event rows kept (a DataFrame).
@@ -385,7 +390,7 @@ def _run_slots(P: np.ndarray, dog_alignment: float, drag, time_limit_s: float) -
 def simulate_shift(transmission: Transmission, shift: str, temperature_c: float = 40.0,
                    output_speed_rpm: float | None = None, *, engine_speed_rpm=None, vehicle_speed_kmh=None,
                    sleeve_force_n=None, force_profile=None, initial_target_speed_rpm=None, dog_alignment=0.5,
-                   drag=None, engine="compiled", record=True, time_limit_s=0.5) -> ShiftResult:
+                   drag=None, engine="compiled", record=True, time_limit_s=0.5, surrogate=None) -> ShiftResult:
     """Simulate one synchroniser engagement through phases I–VI.
 
     The operating point is one of ``output_speed_rpm``, ``engine_speed_rpm`` or ``vehicle_speed_kmh``
@@ -430,6 +435,13 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
         Keep the trace (a DataFrame); metrics are computed either way.
     time_limit_s : float
         The run ends as ``timeout`` if not engaged by then [s].
+    surrogate : bool, optional
+        The engine's drag from the piecewise Chebyshev surrogate of the case (:mod:`dctsync.surrogate`,
+        error within its stated bound) instead of the exact terms: ``None`` (default) lets the policy
+        decide (summary-only compiled runs of a case that has already cost the exact engine one
+        surrogate build, :func:`dctsync.surrogate.should_use_surrogate`; never a single run, never a
+        recorded one); ``True`` always, ``False`` never. :attr:`ShiftResult.drag_surrogate_bound_nm`
+        says whether it was used.
 
     Returns
     -------
@@ -451,15 +463,32 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
             _PREPARED[key] = prepared
     model, P = prepared.model, prepared.P.copy()  # the entry's stays as built whatever an integrator does
     integrator = compiled if engine == "compiled" else reference
+    if surrogate not in (None, True, False):
+        raise ValueError(f"surrogate = {surrogate!r}: must be True, False or None (the policy)")
+    use = None
+    if engine == "compiled" and drag is None and (surrogate is True or (surrogate is None and not record)):
+        use = _surrogate_use(model)
+        if surrogate is True and use[3] is None:
+            use[3] = surrogate_model(model)
+    arrays, bound = prepared.arrays, None
+    if use is not None and use[3] is not None:
+        arrays, bound = use[3].arrays, surrogate_bound(use[3])
+    started = time.process_time() if use is not None and bound is None else None
     outcome, C, final_state, times, states, phases, n = integrator.simulate(
-        prepared.initial_speed, P, prepared.arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
+        prepared.initial_speed, P, arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
+    if started is not None:  # rent or buy: build once the exact runs of this case have cost one build
+        use[1] += 1
+        if use[1] > 1:  # not the first run's time: it may include compiling the engine
+            use[2] += time.process_time() - started
+        if should_use_surrogate(use[1], exact_cpu_s=use[2]):
+            use[3] = surrogate_model(model)
     row = _engagement_row(P, C, final_state, int(outcome), *prepared.row_constants)
     result = ShiftResult(
         shift=prepared.shift, target_gear=prepared.target, engaged_gear=prepared.engaged,
         temperature_c=prepared.temperature_c, engine=engine, outcome=hybrid.OUTCOMES[int(outcome)],
         reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_Deferred(_events, C), metrics=_Deferred(_metrics, row),
         extrapolation_reasons=list(prepared.notes), thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
-        force_profile=_force_profile_copy(prepared.force_profile),
+        force_profile=_force_profile_copy(prepared.force_profile), drag_surrogate_bound_nm=bound,
     )
     if record:
         result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None)
@@ -541,6 +570,20 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
                      temperature_c=temperature_c, model=model, arrays=model.arrays, initial_speed=initial_speed, P=P,
                      atol=hybrid.absolute_tolerances(sleeve_speed, energy_scale), notes=tuple(notes[initial_speed]),
                      force_profile=force_profile_record(actuator), row_constants=row_constants)
+
+
+#: Surrogate bookkeeping by drag model: ``id -> [model, exact runs, their kernel CPU after the first [s],
+#: surrogate model or None]``.
+_SURROGATE_USES: dict = {}
+
+
+def _surrogate_use(model):
+    entry = _SURROGATE_USES.get(id(model))
+    if entry is None or entry[0] is not model:
+        if len(_SURROGATE_USES) >= _MODEL_CACHE_SIZE:
+            _SURROGATE_USES.clear()
+        entry = _SURROGATE_USES[id(model)] = [model, 0, 0.0, None]
+    return entry
 
 
 _MODELS = OrderedDict()

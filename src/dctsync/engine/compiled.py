@@ -21,6 +21,8 @@ from dctsync.engine.model import (
     N_GUARDS,
     N_STATE,
     OMEGA,
+    THETA,
+    C_THETA_ENTRY,
     P_SLEEVE_SPEED,
     SPEED_MATCHING,
     guards,
@@ -76,11 +78,13 @@ def _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error):
 
 
 @numba.njit(cache=True)
-def _error_norm(y, y_new, error, rtol, atol, sleeve):
+def _error_norm(y, y_new, error, rtol, atol, sleeve, theta_entry):
     total = 0.0
     for i in range(N_STATE):
         if i == OMEGA:
             scale = atol[i] + rtol * max(abs(y[i] - sleeve), abs(y_new[i] - sleeve))
+        elif i == THETA:
+            scale = atol[i] + rtol * max(abs(y[i] - theta_entry), abs(y_new[i] - theta_entry))
         else:
             scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
         total += (error[i] / scale) ** 2
@@ -181,7 +185,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             f_start[i] = k[0, i]
         while True:
             drag_new = _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error)
-            norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED])
+            norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED], C[C_THETA_ENTRY])
             if norm <= 1.0:
                 break
             if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
