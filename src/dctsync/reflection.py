@@ -373,23 +373,35 @@ def fold_drag_tables(kind, dk, dc, params_all, on_idler, target_cone):
     return tables
 
 
+@numba.njit(cache=True)
+def _bare_net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone, scratch):
+    return reflected_element_torques(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone,
+                                     scratch)
+
+
 @numba.njit(cache=True, inline="always")
 def net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone, scratch):
     """Net reflected drag at the target idler [N m] (positive accelerates it).
 
     ``params`` is the drag table (:func:`fold_drag_table`): its folded terms are evaluated, each by
-    its model's speed half with scalar arguments (no array passes between compiled functions here),
-    equal to the sum of :func:`reflected_element_torques` to rounding. Given a bare element table
+    its model's speed half with scalar arguments (:func:`_folded_net_drag`), equal to the sum of
+    :func:`reflected_element_torques` to rounding. Given a bare element table
     (``ShiftDragModel.params``, no terms) it evaluates that sum instead, in ``scratch``.
     """
     if params.shape[0] == kind.shape[0]:
-        return reflected_element_torques(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler,
-                                         target_cone, scratch)
+        return _bare_net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone,
+                              scratch)
+    return _folded_net_drag(omega, cone_torque, target_cone_film, kind.shape[0], params)
+
+
+@numba.njit(cache=True)
+def _folded_net_drag(omega, cone_torque, target_cone_film, n, params):
+    """Net drag from the folded terms of the drag table ``params`` (its rows from ``n`` on) [N m]."""
     total = 0.0
     idler_drag = 0.0
     mesh = -1
     a = _COEFFICIENTS
-    for r in range(kind.shape[0], params.shape[0]):
+    for r in range(n, params.shape[0]):
         code = params[r, _CODE]
         if params[r, _FILM] != 0.0 and not target_cone_film:
             continue

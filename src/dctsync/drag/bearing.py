@@ -30,6 +30,7 @@ import numpy as np
 
 from dctsync import _validation as v
 from dctsync.drag import harris_tables as tables
+from dctsync.drag.powers import positive_power
 
 #: nu n threshold between Harris's two speed-term branches [m^2/s rpm] (= 2000 cSt rpm).
 VISCOUS_THRESHOLD = 2.0e-3
@@ -74,8 +75,7 @@ def _bearing_drag_harris_speed(speed, viscous, low_speed, load_term, threshold):
         return 0.0
     w = abs(speed)
     if w >= threshold:
-        root = np.cbrt(w)
-        magnitude = viscous * root * root + load_term
+        magnitude = viscous * positive_power(w, 2.0 / 3.0) + load_term  # cheaper than a cube root squared
     else:
         magnitude = low_speed + load_term
     return magnitude if speed > 0.0 else -magnitude

@@ -102,6 +102,7 @@ import math
 import numba
 
 from dctsync import _validation as v
+from dctsync.drag.powers import positive_power
 from dctsync.drag.variant import CORRECTED, DEFAULT_VARIANT, PAPER, variant_code
 
 #: Where the clutch models hold (checked by :mod:`dctsync.validity`): ``{quantity: (low, high, source)}``.
@@ -128,14 +129,16 @@ PAPER_CAPILLARY_FACTOR = 2.0 * math.pi
 def _yuan_flow_coefficients_kernel(reynolds, variant):
     """Yuan's centrifugal coefficient f (eq 12) and flow coefficient G_r (eq 13) at ``reynolds``."""
     paper = variant == PAPER
+    log_reynolds = math.log(reynolds)  # one log for both powers (-inf at rest: the powers are then 0)
     if reynolds >= (PAPER_F_SWITCH_REYNOLDS if paper else F_SWITCH_REYNOLDS):
-        f = 0.885 * reynolds ** -0.367
+        f = 0.885 * math.exp(-0.367 * log_reynolds)
     else:
         f = 0.09
+    re_095 = math.exp(0.95 * log_reynolds)
     if paper:
-        g_r = (1.0 + 0.00069 * reynolds ** 0.95) / 12.0
+        g_r = (1.0 + 0.00069 * re_095) / 12.0
     else:
-        g_r = 1.0 / (12.0 * (1.0 + 0.00069 * reynolds ** 0.95))
+        g_r = 1.0 / (12.0 * (1.0 + 0.00069 * re_095))
     return f, g_r
 
 
@@ -216,7 +219,7 @@ def _clutch_drag_yuan_speed(slip_speed, ri, ro, scale, half_density, b_scale, c,
     w = abs(slip_speed)
     re = _clutch_effective_radius_yuan_speed(slip_speed, ri, ro, scale, half_density, b_scale, c, variant)
     laminar = (re ** 4 - ri4) / 4.0
-    turbulent = 0.0012 * (k_scale * w) ** 0.94 * (re ** 4.94 - ri494) / 4.94
+    turbulent = 0.0012 * positive_power(k_scale * w, 0.94) * (re ** 4.94 - ri494) / 4.94
     magnitude = prefactor * w * (laminar + turbulent)
     return magnitude if slip_speed > 0.0 else -magnitude
 
@@ -318,13 +321,13 @@ def _clutch_drag_flow_limited_speed(slip_speed, ri, ro, scale, supply, drum_spee
     w = abs(slip_speed)
     rq2 = _clutch_supply_radius_squared_speed(slip_speed, scale, supply, drum_speed)
     s = _clamped_film_radius(rq2, ri, ro)
-    turbulence = 0.0012 * (k_scale * w) ** 0.94
+    turbulence = 0.0012 * positive_power(k_scale * w, 0.94)
     if s == ro:
         s4, s494 = ro4, ro494
     elif s == ri:
         s4, s494 = ri4, ri494
     else:
-        s4, s494 = rq2 * rq2, rq2 ** 2.47  # s^4.94 = (r_q^2)^2.47: one power instead of a root and a power
+        s4, s494 = rq2 * rq2, positive_power(rq2, 2.47)  # s^4.94 = (r_q^2)^2.47: one power, no root
     shear = mu * ((s4 - ri4) / 4.0 + turbulence * (s494 - ri494) / 4.94)
     if s < ro:
         s2 = s * s

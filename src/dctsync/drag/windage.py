@@ -57,6 +57,7 @@ import math
 import numba
 
 from dctsync import _validation as v
+from dctsync.drag.powers import positive_power
 from dctsync.drag.variant import DEFAULT_VARIANT, PAPER, variant_code
 
 #: Exact laminar free disc, both faces, 1/2 rho omega^2 R^5 basis: C_M = 3.87 Re^-1/2.
@@ -156,7 +157,7 @@ def _windage_drag_speed(speed, transition, laminar, tooth, receding, turbulent, 
         return speed * (laminar * math.sqrt(w) + tooth * w)
     inner = receding / (w * math.sqrt(w)) + (tooth + constant) * w
     if turbulent != 0.0:
-        inner += turbulent * w ** 0.8
+        inner += turbulent * positive_power(w, 0.8)
     return speed * inner
 
 

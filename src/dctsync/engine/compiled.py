@@ -2,10 +2,12 @@
 
 It integrates the phases of :mod:`dctsync.engine.model` one after another. After each accepted
 step the phase's guards are evaluated; a guard that crossed zero upward is located by the
-Illinois (modified regula falsi) method on the step's cubic Hermite interpolant for a cheap
+Illinois (modified regula falsi) method on the step's 4th-order continuous extension for a cheap
 estimate, then refined by safeguarded Newton iterations on the length of retaken steps, so the
 state at the event is a genuine Runge–Kutta solution within ``EVENT_TIME_TOLERANCE`` past the
-crossing.
+crossing. The step loop allocates nothing and makes no array view (numba counts a view's
+references with atomic operations, which cost more than a step's arithmetic): the work arrays are
+made once per run, and the small helpers are inlined.
 """
 
 from __future__ import annotations
@@ -45,15 +47,28 @@ _B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0]
 _E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
+# Shampine's continuous extension of Dormand–Prince 5(4) (4th order; scipy's RK45 ``P``): the state at
+# a fraction ``theta`` of a step is ``y + h sum_s k[s] sum_j _P[s, j] theta^(j+1)``.
+_P = np.array([
+    [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+
+
 @numba.njit(cache=True)
-def _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error):
+def _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f, y_new, error):
     """One Dormand–Prince step of length ``h`` from ``(t, y)`` with ``k[0] = f(t, y)`` given.
 
     Fills ``y_new``, ``error`` and ``k[6] = f(t + h, y_new)`` (first-same-as-last); returns the
-    net drag at ``(t + h, y_new)``.
+    net drag at ``(t + h, y_new)``. ``stage`` and ``f`` are work arrays: ``rhs`` writes into the whole
+    array ``f``, copied into row ``s`` of ``k``, so no array view is made per stage (numba counts a
+    view's references, which cost more than this step's arithmetic).
     """
-    kind, dk, dc, params, on_idler, target_cone = drag_arrays
-    stage = np.empty(N_STATE)
     drag = 0.0
     for s in range(1, 7):
         for i in range(N_STATE):
@@ -61,7 +76,9 @@ def _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error):
             for j in range(s):
                 acc += h * _A[s, j] * k[j, i]
             stage[i] = acc
-        drag = rhs(phase, t + _C[s] * h, stage, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k[s])
+        drag = rhs(phase, t + _C[s] * h, stage, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+        for i in range(N_STATE):
+            k[s, i] = f[i]
     for i in range(N_STATE):
         err = 0.0
         for s in range(7):
@@ -92,19 +109,21 @@ def _record(t, y, phase, times, states, phases, n_records):
 
 
 @numba.njit(cache=True)
-def _hermite(y0, f0, y1, f1, h, theta, out):
-    """Cubic Hermite interpolant of a step at fraction ``theta``."""
-    h00 = (1.0 + 2.0 * theta) * (1.0 - theta) ** 2
-    h10 = theta * (1.0 - theta) ** 2
-    h01 = theta * theta * (3.0 - 2.0 * theta)
-    h11 = theta * theta * (theta - 1.0)
+def _dense(y, k, h, theta, out):
+    """The step's continuous extension (:data:`_P`, 4th order) at fraction ``theta``."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    t4 = t3 * theta
     for i in range(N_STATE):
-        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
+        acc = 0.0
+        for s in range(7):
+            acc += k[s, i] * (_P[s, 0] * theta + _P[s, 1] * t2 + _P[s, 2] * t3 + _P[s, 3] * t4)
+        out[i] = y[i] + h * acc
 
 
 @numba.njit(cache=True)
-def _locate(phase, t, y, f0, y1, f1, h, guard, g_start, g_end, P, C, work, g_work):
-    """Fraction of the step where ``guard`` crosses zero, on the Hermite interpolant (Illinois)."""
+def _locate(phase, t, y, k, h, guard, g_start, g_end, P, C, work, g_work):
+    """Fraction of the step where ``guard`` crosses zero, on the step's continuous extension (Illinois)."""
     lo, hi = 0.0, 1.0
     f_lo, f_hi = g_start, g_end
     side = 0
@@ -114,7 +133,7 @@ def _locate(phase, t, y, f0, y1, f1, h, guard, g_start, g_end, P, C, work, g_wor
         mid = hi - f_hi * (hi - lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
         if not (lo < mid < hi):
             mid = 0.5 * (lo + hi)
-        _hermite(y, f0, y1, f1, h, mid, work)
+        _dense(y, k, h, mid, work)
         guards(phase, t + mid * h, work, P, C, g_work)
         f_mid = g_work[guard]
         if f_mid > 0.0:
@@ -138,9 +157,10 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     of :data:`dctsync.engine.model.OUTCOMES`, ``y`` the final state. With ``record`` every
     accepted step is stored.
 
-    A guard that crosses zero inside an accepted step is first estimated on the step's cubic
-    Hermite interpolant, then located by Newton iterations on the length of a retaken step, so the
-    state at the event is a Runge–Kutta solution just past the crossing.
+    A guard that crosses zero inside an accepted step is first estimated on the step's continuous
+    extension, then located by Newton iterations on the length of a retaken step, so the state at
+    the event is a Runge–Kutta solution just past the crossing. Every work array is allocated here,
+    once per run: the step loop allocates nothing and passes no array view.
     """
     kind, dk, dc, params, on_idler, target_cone = drag_arrays
     scratch = np.empty(kind.shape[0])
@@ -155,7 +175,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     if phase < 0:
         return -phase, C, y, times, states, phases, n_records
     k = np.empty((7, N_STATE))
-    f_start = np.empty(N_STATE)
+    f = np.empty(N_STATE)  # every rhs writes here; at the top of the loop it holds k[0]
+    stage = np.empty(N_STATE)
     y_new = np.empty(N_STATE)
     error = np.empty(N_STATE)
     work = np.empty(N_STATE)
@@ -164,16 +185,17 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     g_work = np.empty(N_GUARDS)
     t = 0.0
     h = 1e-4
-    drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k[0])
+    drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+    for i in range(N_STATE):
+        k[0, i] = f[i]
     for _ in range(MAX_STEPS):
-        observe(phase, t, y, k[0], drag, P, C)
+        observe(phase, t, y, f, drag, P, C)
         if record:
             n_records = _record(t, y, phase, times, states, phases, n_records)
         guards(phase, t, y, P, C, g_old)
-        for i in range(N_STATE):
-            f_start[i] = k[0, i]
-        while True:
-            drag_new = _step(phase, t, y, h, P, C, drag_arrays, scratch, k, y_new, error)
+        while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
+            drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,
+                             y_new, error)
             norm = _error_norm(y, y_new, error, rtol, atol)
             if norm <= 1.0:
                 break
@@ -182,14 +204,12 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 C[C_REASON] = 10
                 return DID_NOT_FINISH, C, y, times, states, phases, n_records
             h *= max(0.2, 0.9 * norm ** -0.2)
-            for i in range(N_STATE):
-                k[0, i] = f_start[i]
         guards(phase, t + h, y_new, P, C, g_new)
         fired = -1
         best = 2.0
         for g in range(N_GUARDS):
             if g_old[g] <= 0.0 and g_new[g] > 0.0:
-                fraction = _locate(phase, t, y, f_start, y_new, k[6], h, g, g_old[g], g_new[g], P, C, work, g_work)
+                fraction = _locate(phase, t, y, k, h, g, g_old[g], g_new[g], P, C, work, g_work)
                 if fraction < best:
                     best = fraction
                     fired = g
@@ -197,20 +217,19 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             t += h
             for i in range(N_STATE):
                 y[i] = y_new[i]
-                k[0, i] = k[6, i]
+                k[0, i] = k[6, i]  # (= f, the last stage)
             drag = drag_new
             h *= min(5.0, 0.9 * max(norm, 1e-10) ** -0.2)
             continue
-        # Newton on the length of a retaken exact step, started from the interpolant's estimate and
-        # kept inside the bracket [lo, hi] (bisection when it would leave it). The guard's rate
-        # comes from the derivative at the step's end (first-same-as-last), so a retake costs one
+        # Newton on the length of a retaken exact step, started from the continuous extension's
+        # estimate and kept inside the bracket [lo, hi] (bisection when it would leave it). The guard's
+        # rate comes from the derivative at the step's end (first-same-as-last), so a retake costs one
         # step. It ends just past the crossing, within EVENT_TIME_TOLERANCE.
         lo, hi = 0.0, h
         step = best * h
         for _attempt in range(60):
-            for i in range(N_STATE):
-                k[0, i] = f_start[i]
-            drag_new = _step(phase, t, y, step, P, C, drag_arrays, scratch, k, y_new, error)
+            drag_new = _step(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage,
+                             f, y_new, error)
             guards(phase, t + step, y_new, P, C, g_work)
             value = g_work[fired]
             if value > 0.0:
@@ -224,7 +243,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 continue
             probe = 1e-9 * h
             for i in range(N_STATE):
-                work[i] = y_new[i] + probe * k[6, i]
+                work[i] = y_new[i] + probe * f[i]
             guards(phase, t + step + probe, work, P, C, g_work)
             rate = (g_work[fired] - value) / probe
             candidate = step - value / rate if rate != 0.0 else 0.5 * (lo + hi)
@@ -238,14 +257,16 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         t += step
         for i in range(N_STATE):
             y[i] = y_new[i]
-        observe(phase, t, y, k[6], drag_new, P, C)
+        observe(phase, t, y, f, drag_new, P, C)
         if record:
             n_records = _record(t, y, phase, times, states, phases, n_records)
         nxt = transition(phase, fired, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
         if nxt < 0:
             return -nxt, C, y, times, states, phases, n_records
         phase = nxt
-        drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k[0])
+        drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+        for i in range(N_STATE):
+            k[0, i] = f[i]
         h = min(h, 1e-4)
     C[C_END_TIME] = t
     C[C_REASON] = 14
