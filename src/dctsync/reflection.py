@@ -375,6 +375,8 @@ def fold_drag_tables(kind, dk, dc, params_all, on_idler, target_cone):
 
 @numba.njit(cache=True)
 def _bare_net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone, scratch):
+    """:func:`reflected_element_torques` as a call: the rare bare-table branch of :func:`net_drag` does
+    not inline the element loop into every caller."""
     return reflected_element_torques(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idler, target_cone,
                                      scratch)
 
@@ -394,7 +396,7 @@ def net_drag(omega, cone_torque, target_cone_film, kind, dk, dc, params, on_idle
     return _folded_net_drag(omega, cone_torque, target_cone_film, kind.shape[0], params)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _folded_net_drag(omega, cone_torque, target_cone_film, n, params):
     """Net drag from the folded terms of the drag table ``params`` (its rows from ``n`` on) [N m]."""
     total = 0.0

@@ -129,12 +129,13 @@ PAPER_CAPILLARY_FACTOR = 2.0 * math.pi
 def _yuan_flow_coefficients_kernel(reynolds, variant):
     """Yuan's centrifugal coefficient f (eq 12) and flow coefficient G_r (eq 13) at ``reynolds``."""
     paper = variant == PAPER
-    log_reynolds = math.log(reynolds)  # one log for both powers (-inf at rest: the powers are then 0)
+    # Re^-0.367 and Re^0.95 from one log (exp and log cost less than pow: drag.powers)
+    log_reynolds = math.log(reynolds) if reynolds > 0.0 else 0.0
     if reynolds >= (PAPER_F_SWITCH_REYNOLDS if paper else F_SWITCH_REYNOLDS):
         f = 0.885 * math.exp(-0.367 * log_reynolds)
     else:
         f = 0.09
-    re_095 = math.exp(0.95 * log_reynolds)
+    re_095 = math.exp(0.95 * log_reynolds) if reynolds > 0.0 else 0.0
     if paper:
         g_r = (1.0 + 0.00069 * re_095) / 12.0
     else:

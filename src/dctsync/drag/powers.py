@@ -9,7 +9,7 @@ import numba
 
 @numba.njit(cache=True)
 def positive_power(x, p):
-    """``x ** p`` for ``x >= 0`` as ``exp(p log x)`` (0 at ``x = 0`` for ``p > 0``).
+    """``x ** p`` for ``x >= 0`` and ``p > 0`` as ``exp(p log x)``.
 
     The engine's drag is bound by these calls (about 810 drag evaluations per engagement): libm's
     ``exp`` and ``log`` together cost about two thirds of its ``pow`` (about 17 against 25 ns on the
@@ -17,4 +17,6 @@ def positive_power(x, p):
     result differ from ``pow``'s by about ``|p log x|`` ulp, i.e. 1e-15 relative for the arguments
     of the drag models (|log x| < 40).
     """
+    if x == 0.0:
+        return 0.0  # (no log of 0, whose divide-by-zero flag numpy would report from a ufunc)
     return math.exp(p * math.log(x))

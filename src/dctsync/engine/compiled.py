@@ -29,6 +29,13 @@ from dctsync.engine.model import (
     transition,
 )
 
+# The model's own rhs, guards and observe, inlined into the step loop by numba (the same Python
+# functions, one copy of the model): a call of a compiled function counts a reference of every
+# array it passes (atomic operations), and rhs alone passes eleven, six times a step.
+_rhs = numba.njit(inline="always")(rhs.py_func)
+_guards = numba.njit(inline="always")(guards.py_func)
+_observe = numba.njit(inline="always")(observe.py_func)
+
 EVENT_TIME_TOLERANCE = 1e-12  # [s]
 MAX_STEPS = 200_000
 
@@ -60,7 +67,7 @@ _P = np.array([
 ])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f, y_new, error):
     """One Dormand–Prince step of length ``h`` from ``(t, y)`` with ``k[0] = f(t, y)`` given.
 
@@ -76,7 +83,7 @@ def _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scr
             for j in range(s):
                 acc += h * _A[s, j] * k[j, i]
             stage[i] = acc
-        drag = rhs(phase, t + _C[s] * h, stage, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+        drag = _rhs(phase, t + _C[s] * h, stage, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
         for i in range(N_STATE):
             k[s, i] = f[i]
     for i in range(N_STATE):
@@ -88,7 +95,7 @@ def _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scr
     return drag
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _error_norm(y, y_new, error, rtol, atol):
     total = 0.0
     for i in range(N_STATE):
@@ -108,7 +115,7 @@ def _record(t, y, phase, times, states, phases, n_records):
     return n_records
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _dense(y, k, h, theta, out):
     """The step's continuous extension (:data:`_P`, 4th order) at fraction ``theta``."""
     t2 = theta * theta
@@ -121,7 +128,7 @@ def _dense(y, k, h, theta, out):
         out[i] = y[i] + h * acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _locate(phase, t, y, k, h, guard, g_start, g_end, P, C, work, g_work):
     """Fraction of the step where ``guard`` crosses zero, on the step's continuous extension (Illinois)."""
     lo, hi = 0.0, 1.0
@@ -134,7 +141,7 @@ def _locate(phase, t, y, k, h, guard, g_start, g_end, P, C, work, g_work):
         if not (lo < mid < hi):
             mid = 0.5 * (lo + hi)
         _dense(y, k, h, mid, work)
-        guards(phase, t + mid * h, work, P, C, g_work)
+        _guards(phase, t + mid * h, work, P, C, g_work)
         f_mid = g_work[guard]
         if f_mid > 0.0:
             hi, f_hi = mid, f_mid
@@ -185,14 +192,14 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     g_work = np.empty(N_GUARDS)
     t = 0.0
     h = 1e-4
-    drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+    drag = _rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
     for i in range(N_STATE):
         k[0, i] = f[i]
     for _ in range(MAX_STEPS):
-        observe(phase, t, y, f, drag, P, C)
+        _observe(phase, t, y, f, drag, P, C)
         if record:
             n_records = _record(t, y, phase, times, states, phases, n_records)
-        guards(phase, t, y, P, C, g_old)
+        _guards(phase, t, y, P, C, g_old)
         while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
             drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,
                              y_new, error)
@@ -204,7 +211,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 C[C_REASON] = 10
                 return DID_NOT_FINISH, C, y, times, states, phases, n_records
             h *= max(0.2, 0.9 * norm ** -0.2)
-        guards(phase, t + h, y_new, P, C, g_new)
+        _guards(phase, t + h, y_new, P, C, g_new)
         fired = -1
         best = 2.0
         for g in range(N_GUARDS):
@@ -230,7 +237,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         for _attempt in range(60):
             drag_new = _step(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage,
                              f, y_new, error)
-            guards(phase, t + step, y_new, P, C, g_work)
+            _guards(phase, t + step, y_new, P, C, g_work)
             value = g_work[fired]
             if value > 0.0:
                 hi = step
@@ -244,7 +251,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             probe = 1e-9 * h
             for i in range(N_STATE):
                 work[i] = y_new[i] + probe * f[i]
-            guards(phase, t + step + probe, work, P, C, g_work)
+            _guards(phase, t + step + probe, work, P, C, g_work)
             rate = (g_work[fired] - value) / probe
             candidate = step - value / rate if rate != 0.0 else 0.5 * (lo + hi)
             if value <= 0.0:
@@ -257,14 +264,14 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         t += step
         for i in range(N_STATE):
             y[i] = y_new[i]
-        observe(phase, t, y, f, drag_new, P, C)
+        _observe(phase, t, y, f, drag_new, P, C)
         if record:
             n_records = _record(t, y, phase, times, states, phases, n_records)
         nxt = transition(phase, fired, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
         if nxt < 0:
             return -nxt, C, y, times, states, phases, n_records
         phase = nxt
-        drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+        drag = _rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
         for i in range(N_STATE):
             k[0, i] = f[i]
         h = min(h, 1e-4)
