@@ -75,7 +75,7 @@ def case(shift="4-3", temperature_c=40.0, output_speed_rpm=1500.0):
     transmission = reference_transmission()
     engaged, target = transmission.shift_pair(shift)
     sleeve = output_speed_rpm * RPM
-    model, free_wheel, _ = _drag_model(transmission, target, engaged, sleeve, temperature_c)
+    model, free_wheel, *_ = _drag_model(transmission, target, engaged, sleeve, temperature_c)
     P = shift_parameters(transmission, target, sleeve)
     atol = hybrid.absolute_tolerances(sleeve, 0.5 * P[hybrid.P_INERTIA] * (free_wheel - sleeve) ** 2)
     return transmission, model, P, free_wheel, atol

@@ -29,7 +29,7 @@ def case(reference, shift, temperature_c, output_speed_rpm=1500.0, **options):
     """(drag model, P, start speed, atol) as ``simulate_shift`` builds them."""
     engaged, target = reference.shift_pair(shift)
     sleeve = output_speed_rpm * RPM
-    model, free_wheel, _ = _drag_model(reference, target, engaged, sleeve, temperature_c)
+    model, free_wheel, *_ = _drag_model(reference, target, engaged, sleeve, temperature_c)
     P = shift_parameters(reference, target, sleeve, **options)
     atol = hybrid.absolute_tolerances(sleeve, 0.5 * P[hybrid.P_INERTIA] * (free_wheel - sleeve) ** 2)
     return model, P, free_wheel, atol
