@@ -5,10 +5,11 @@ For the reference 4→3 shift at 40 °C, 1500 rpm, summary only (no trace), prin
 - the net drag: ns per evaluation inside a compiled loop, the folded drag table (``net_drag``, what the
   engine calls) and the element-by-element sum (``reflected_element_torques``, the breakdowns' path,
   which evaluates each kernel's case half at every call: slower than the engine's old ``net_drag``);
-- the compiled kernel (``dctsync.engine.compiled.simulate``, Dormand–Prince 5(4), rtol 1e-9): µs per run;
-- ``simulate_shift(..., record=False)``: µs per call including Python (model cache warm);
+- the compiled kernel (``dctsync.engine.compiled.simulate``, Dormand–Prince 5(4), rtol 1e-10): µs per run;
+- ``simulate_shift(..., record=False)``: µs per call including Python (model cache warm), on the exact drag
+  (``surrogate=False``) and on the drag surrogate a repeated case gets (``surrogate=True``);
 - the reference integrator (``dctsync.engine.reference.simulate`` on ``solve_ivp``) with RK45 at the
-  compiled engine's rtol 1e-9 (like for like) and with DOP853 at 1e-10 (the reference results);
+  compiled engine's rtol 1e-10 (like for like) and with DOP853 at 1e-10 (the reference results);
 - the ratios of each reference to the compiled kernel and to ``simulate_shift``;
 
 then the CPU time per run of the bundled example study (``data/example_study.toml``), a
@@ -92,7 +93,11 @@ def shift_figures(repeats: int, rounds: int) -> dict:
                                         max(1, repeats // 4), rounds) / speeds.size * 1e9,
         "kernel_us": cpu_per_call(lambda: compiled.simulate(initial, P, model.arrays, RTOL["compiled"], atol, False, 1),
                                   repeats, rounds) * 1e6,
-        "shift_us": cpu_per_call(lambda: simulate_shift(transmission, "4-3", 40.0, record=False), repeats, rounds) * 1e6,
+        "shift_us": cpu_per_call(lambda: simulate_shift(transmission, "4-3", 40.0, record=False, surrogate=False),
+                                 repeats, rounds) * 1e6,
+        # the case repeated: simulate_shift's policy switches to the drag surrogate (built in the warm-up)
+        "shift_surrogate_us": cpu_per_call(lambda: simulate_shift(transmission, "4-3", 40.0, record=False, surrogate=True),
+                                           repeats, rounds) * 1e6,
     }
     slow = max(3, repeats // 20)
     for label, method, rtol in (("rk45_us", "RK45", RTOL["compiled"]), ("dop853_us", "DOP853", RTOL["reference"])):
@@ -167,7 +172,9 @@ def main(argv=None):
     print(f"  net drag, element by element      {f['element_drag_ns']:9.0f} ns per evaluation  "
           f"({f['element_drag_ns'] / f['drag_ns']:.1f}x the folded table)")
     print(f"  {kernel:33s} {f['kernel_us']:9.1f} µs per run   ({f['repeats']} per round)")
-    print(f"  simulate_shift(record=False)      {f['shift_us']:9.1f} µs per call  ({f['repeats']} per round)")
+    print(f"  simulate_shift(record=False)      {f['shift_us']:9.1f} µs per call  ({f['repeats']} per round; exact drag)")
+    print(f"  simulate_shift, drag surrogate    {f['shift_surrogate_us']:9.1f} µs per call  (a repeated case: "
+          f"surrogate=True, what the policy picks)")
     print(f"  reference RK45, rtol {rtol:g}         {f['rk45_us']:9.1f} µs per run   ({f['slow_repeats']} per round)")
     print(f"  reference DOP853, rtol {reference_rtol:g}      {f['dop853_us']:9.1f} µs per run   "
           f"({f['slow_repeats']} per round)")
@@ -177,6 +184,8 @@ def main(argv=None):
     print(f"  ratio reference DOP853 rtol {reference_rtol:g} / {kernel}       {f['dop853_us'] / f['kernel_us']:7.1f}x")
     print(f"  ratio reference DOP853 rtol {reference_rtol:g} / simulate_shift ({kernel}) "
           f"{f['dop853_us'] / f['shift_us']:7.1f}x")
+    print(f"  ratio reference RK45 rtol {rtol:g} / simulate_shift with the surrogate "
+          f"{f['rk45_us'] / f['shift_surrogate_us']:7.1f}x   (the reference on the exact drag)")
     if args.study_chunks:
         s = study_figures(args.study_chunks)
         outcomes = ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items()))

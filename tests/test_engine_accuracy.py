@@ -60,34 +60,17 @@ def tables():
     return [pd.concat(out[rtol]).reset_index(drop=True) for rtol in (RTOL["compiled"], 1e-12)]
 
 
-#: Metrics the engine at its rtol 1e-9 does not yet hold to 1e-7, with the worst relative difference
-#: measured on these 50 runs (the example study draws engine speeds, so the samples follow its
-#: operating points). Speed matching (phase III) is a quadrature in the gear's speed
-#: (engine.quadrature) at both tolerances, exact to rounding (tests/test_engine_quadrature.py holds it
-#: to QUADPACK and to the ODE at rtol 1e-12): its time, cone work and drag integrals (mean_drag_nm,
-#: drag_work_sleeve_frame_j: 4.6e-6 and 5.4e-6 by the ODE) now agree to 1e-12. What is left comes
-#: after it: the slips after unblocking are small differences of speeds, and duration_VI_s a
-#: difference of two event times that are each within 6e-8 relative.
-SHORTFALL = {
-    "slip_at_dog_contact_rpm": 7.4e-6, "dog_lock_impact_energy_j": 1.4e-6, "slip_at_lock_rpm": 1.0e-6,
-    "max_slip_after_unblocking_rpm": 5.7e-7, "dog_contact_impulse_n_s": 5.2e-7, "duration_VI_s": 4.9e-7,
-    "dog_landing_impact_energy_j": 1.4e-7,
-}
+# What the engine owes this (measured worst on these 50 runs at its rtol 1e-10, with the gear speed's
+# step error measured against the slip and the angle's against its turn in the phase: slip at dog contact
+# 7.0e-8, lock energy 4.0e-8, slip at lock 2.9e-8, everything else below 2e-8). Speed matching
+# (phase III) is a quadrature in the gear's speed (engine.quadrature), exact to rounding at both
+# tolerances; at rtol 1e-9 the slips after unblocking missed the target (3.3e-7).
 
 
-def test_compiled_engine_matches_an_rtol_1e12_solution_on_the_example_study(tables):
+def test_every_event_time_and_metric_within_1e7_of_an_rtol_1e12_solution(tables):
     compiled, exact = tables
     assert len(exact) == 50 and exact["shift"].nunique() == 10
     assert (exact["outcome"] != "error").all() and exact["outcome"].nunique() >= 3
     same, worst = compare_tables(compiled, exact)
     assert same
-    held = {name: value for name, value in worst.items() if name not in SHORTFALL}
-    assert max(held.values()) <= RELATIVE, {k: v for k, v in held.items() if v > RELATIVE}
-    # the shortfalls no worse than measured (a factor 3 of margin for other platforms' rounding)
-    assert all(worst[name] <= 3.0 * bound for name, bound in SHORTFALL.items()), worst
-
-
-@pytest.mark.xfail(strict=True, reason="issue 11: the engine's tolerances at rtol 1e-9; see SHORTFALL")
-def test_every_metric_within_1e7_of_an_rtol_1e12_solution(tables):
-    _, worst = compare_tables(*tables)
-    assert max(worst[name] for name in SHORTFALL) <= RELATIVE
+    assert max(worst.values()) <= RELATIVE, {k: v for k, v in worst.items() if v > RELATIVE}

@@ -42,7 +42,7 @@ from dctsync.validity import validity_notes
 #: Drag that design handbooks assume when nothing better is known (Lechner & Naunheimer) [N m].
 DESIGN_DRAG = 2.0
 
-RTOL = {"compiled": 1e-9, "reference": 1e-10}
+RTOL = {"compiled": 1e-10, "reference": 1e-10}
 #: Speed matching shorter than this [s] (the gear started synchronous) has no meaningful mean
 #: drag or power: NaN in both integrators, whose roundoff leaves 0 or ~1e-12 s.
 MIN_MATCHING_TIME = 1e-9
