@@ -370,15 +370,25 @@ def drag_kinks(table: np.ndarray, n_elements: int, low: float, high: float) -> n
     return found[(found >= low) & (found <= high)]
 
 
-@numba.njit(cache=True)
 def fold_drag_tables(kind, dk, dc, params_all, on_idler, target_cone):
-    """The drag tables of ``params_all[i]`` (element tables that differ only in their parameters), padded alike."""
+    """The drag tables of ``params_all[i]`` (element tables that differ only in their parameters), padded alike.
+
+    ``dc`` is one row of element speed offsets for all, or one row per table (``(samples, elements)``:
+    the sweeps' samples at their own output speeds).
+    """
+    dc_all = np.ascontiguousarray(np.broadcast_to(np.asarray(dc, dtype=np.float64), (params_all.shape[0], kind.shape[0])))
+    return _fold_each(kind, dk, dc_all, np.ascontiguousarray(params_all), on_idler, target_cone)
+
+
+@numba.njit(cache=True)
+def _fold_each(kind, dk, dc_all, params_all, on_idler, target_cone):
+    """:func:`fold_drag_tables` with a ``dc`` row per table (the merge of the terms reads it)."""
     n = kind.shape[0]
     samples = params_all.shape[0]
     terms = np.zeros((samples, n, TABLE_COLUMNS))
     longest = 0
     for i in range(samples):
-        longest = max(longest, _fold_terms(kind, dk, dc, params_all[i], on_idler, target_cone, terms[i]))
+        longest = max(longest, _fold_terms(kind, dk, dc_all[i], params_all[i], on_idler, target_cone, terms[i]))
     tables = np.zeros((samples, n + longest, TABLE_COLUMNS))
     for i in range(samples):
         for e in range(n):
@@ -640,12 +650,21 @@ class ShiftDragModel:
         Every element pulls the target side toward the speed where its own slip vanishes; the
         net drag is positive below the lowest of those speeds and negative above the highest.
         """
-        moving = self.dk != 0.0
-        zeros = -self.dc[moving] / self.dk[moving]
-        low = min(0.0, float(zeros.min()) if zeros.size else 0.0)
-        high = max(0.0, float(zeros.max()) if zeros.size else 0.0)
-        margin = 0.1 * (high - low) + 1.0
-        return low - margin, high + margin
+        low, high = equilibrium_brackets(self.dk, self.dc[None, :])
+        return float(low[0]), float(high[0])
+
+
+def equilibrium_brackets(dk: np.ndarray, dc_rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`ShiftDragModel.equilibrium_bracket` of each row of ``dc_rows`` (one ``dk``) [rad/s]: a
+    group of the sweeps' samples at once (their element tables differ only in ``dc``)."""
+    moving = dk != 0.0
+    zeros = -dc_rows[:, moving] / dk[moving]
+    if not zeros.shape[1]:
+        zeros = np.zeros((dc_rows.shape[0], 1))  # min(0, none) = max(0, none) = 0
+    low = np.minimum(0.0, zeros.min(axis=1))
+    high = np.maximum(0.0, zeros.max(axis=1))
+    margin = 0.1 * (high - low) + 1.0
+    return low - margin, high + margin
 
 
 def part_kinematics(transmission: Transmission, target_gear: int, engaged_gear: int, output_speed: float):

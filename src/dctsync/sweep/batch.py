@@ -33,14 +33,13 @@ from dctsync.engine import model as hybrid
 from dctsync.reflection import (
     RPM,
     ShiftDragModel,
-    _fold_terms,
     build_drag_model,
+    equilibrium_brackets,
     fold_drag_tables,
     free_wheel_root,
     net_drag,
     part_kinematics,
 )
-from dctsync.reflection import TABLE_COLUMNS as _TABLE_COLUMNS
 
 try:  # the free-wheel search solve_free_wheel uses (the stable balance reached from zero clutch slip)
     from dctsync.reflection import stable_free_wheel as _free_wheel
@@ -201,7 +200,7 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
     :func:`dctsync.reflection.part_kinematics` is evaluated once on the array of speeds (its
     arithmetic is elementwise, so each row equals a scalar call), and each element's ``dc`` is the
     difference of its parts' offsets (``model.between``) as in ``build_drag_model``. The bracket of
-    the free-wheel search is :meth:`ShiftDragModel.equilibrium_bracket` of each row (:func:`_equilibrium_brackets`).
+    the free-wheel search is :meth:`ShiftDragModel.equilibrium_bracket` of each row (:func:`dctsync.reflection.equilibrium_brackets`).
     """
     if len(model.between) != model.kind.size:
         raise ValueError("group_kinematics needs a model from build_drag_model (its elements' part pairs)")
@@ -211,49 +210,11 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
     for e, between in enumerate(model.between):
         dc[:, e] = model.dc[e] if between is None else kinematics[between[0]][1] - kinematics[between[1]][1]
     locked = engine / transmission.gear(model.target_gear).ratio  # ShiftDragModel.locked_speed (build_drag_model)
-    low, high = _equilibrium_brackets(model.dk, dc)
+    low, high = equilibrium_brackets(model.dk, dc)
     return GroupKinematics(output_speed=speed, dc=dc, engine=np.broadcast_to(engine, speed.shape).copy(),
                            sleeve=np.broadcast_to(sleeve, speed.shape).copy(),
                            locked=np.broadcast_to(locked, speed.shape).copy(), low=low, high=high)
 
-
-def _equilibrium_brackets(dk: np.ndarray, dc: np.ndarray):
-    """:meth:`ShiftDragModel.equilibrium_bracket` of each row of ``dc`` (one ``dk``) [rad/s], for a group at once.
-
-    Its rule, elementwise (a Python call per sample cost more than the rest of a sample's set-up);
-    tests/test_batch_kinematics.py checks it equals the method's at every sample.
-    """
-    moving = dk != 0.0
-    zeros = -dc[:, moving] / dk[moving]
-    if not zeros.shape[1]:
-        zeros = np.zeros((dc.shape[0], 1))  # min(0, none) = max(0, none) = 0
-    low = np.minimum(0.0, zeros.min(axis=1))
-    high = np.maximum(0.0, zeros.max(axis=1))
-    margin = 0.1 * (high - low) + 1.0
-    return low - margin, high + margin
-
-
-@numba.njit(cache=True)
-def _fold_each(kind, dk, dc_all, params_all, on_idler, target_cone):
-    """The drag tables of element tables ``(dc_all[i], params_all[i])`` of one layout, padded alike.
-
-    :func:`dctsync.reflection.fold_drag_tables` with a ``dc`` per sample (the merge of terms reads it).
-    """
-    n = kind.shape[0]
-    samples = params_all.shape[0]
-    terms = np.zeros((samples, n, _TABLE_COLUMNS))
-    longest = 0
-    for i in range(samples):
-        longest = max(longest, _fold_terms(kind, dk, dc_all[i], params_all[i], on_idler, target_cone, terms[i]))
-    tables = np.zeros((samples, n + longest, _TABLE_COLUMNS))
-    for i in range(samples):
-        for e in range(n):
-            for j in range(params_all.shape[2]):
-                tables[i, e, j] = params_all[i, e, j]
-        for r in range(longest):
-            for j in range(_TABLE_COLUMNS):
-                tables[i, n + r, j] = terms[i, r, j]
-    return tables
 
 
 def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_c, kinematics: GroupKinematics):
@@ -276,8 +237,7 @@ def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_
         for e, found in enumerate(columns):
             for column in found:
                 params[:, e, column] = kinematics.engine
-    return _fold_each(model.kind, model.dk, np.ascontiguousarray(kinematics.dc), np.ascontiguousarray(params),
-                      model.on_idler, model.target_cone)
+    return fold_drag_tables(model.kind, model.dk, kinematics.dc, params, model.on_idler, model.target_cone)
 
 
 #: Synchroniser fields that set only the engine's ``P`` (not the drag table, not a cross-field check of
