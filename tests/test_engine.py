@@ -136,7 +136,7 @@ def test_metrics_of_one_engagement_do_not_depend_on_the_rows_beside_it(reference
     computes them) equal its row in a table of engagements that ended differently, bit for bit."""
     from dctsync.engine import compiled
     from dctsync.reflection import build_drag_model
-    from dctsync.shift import METRIC_NAMES, metrics_table, shift_parameters
+    from dctsync.shift import METRIC_NAMES, RTOL, metrics_table, shift_parameters
 
     sleeve = 1500.0 * RPM
     model = build_drag_model(reference, 3, 4, sleeve, 40.0)
@@ -144,7 +144,7 @@ def test_metrics_of_one_engagement_do_not_depend_on_the_rows_beside_it(reference
     for initial_rpm, limit in ((1100.0, 0.5), (1900.0, 0.5), (1900.0, 0.002)):  # engaged twice, then out of time
         P = shift_parameters(reference, 3, sleeve, time_limit_s=limit)
         atol = hybrid.absolute_tolerances(sleeve, 0.5 * P[hybrid.P_INERTIA] * (initial_rpm * RPM - sleeve) ** 2)
-        outcome, C, y, *_ = compiled.simulate(initial_rpm * RPM, P, model.arrays, 1e-9, atol, False, 1)
+        outcome, C, y, *_ = compiled.simulate(initial_rpm * RPM, P, model.arrays, RTOL["compiled"], atol, False, 1)
         rows.append((P, C.copy(), y.copy(), initial_rpm * RPM, outcome))
     area = reference.gear(3).synchroniser.cone_area_mm2
     stacked = [np.array([row[k] for row in rows]) for k in range(5)]

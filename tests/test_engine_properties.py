@@ -157,6 +157,9 @@ def test_the_cli_exits_1_with_one_line_when_the_engine_does_not_finish(capsys, m
         return P
 
     monkeypatch.setattr(shift_module, "shift_parameters", broken_parameters)
+    # simulate_shift keeps parameter vectors: none built before the patch here, none of its kept after it
+    monkeypatch.setattr(shift_module, "_MODELS", shift_module.OrderedDict())
+    monkeypatch.setattr(shift_module, "_PREPARED", {})
     trace = tmp_path / "trace.csv"
     with pytest.raises(SystemExit) as stop:
         main(["shift", "4-3", "--csv", str(trace)])

@@ -10,7 +10,7 @@ import pytest
 from dctsync import shift as shift_module
 from dctsync import thermal
 from dctsync.engine import compiled
-from dctsync.shift import METRIC_NAMES, metrics_table, simulate_shift
+from dctsync.shift import METRIC_NAMES, RTOL, metrics_table, simulate_shift
 from dctsync.transmission import reference_transmission
 
 
@@ -56,7 +56,7 @@ def test_the_compiled_row_equals_the_sweeps_array_path(reference):
         result = simulate_shift(reference, "4-3", temperature, 1500.0, record=False)
         (prepared,) = [entry for key, entry in shift_module._PREPARED.items()
                        if key[1] == "4-3" and key[2] == temperature and key[7] is None and key[9] == 0.5]
-        outcome, C, y, *_ = compiled.simulate(prepared.initial_speed, prepared.P, prepared.arrays, 1e-9, prepared.atol,
+        outcome, C, y, *_ = compiled.simulate(prepared.initial_speed, prepared.P, prepared.arrays, RTOL["compiled"], prepared.atol,
                                               False, shift_module.MAX_RECORDS)
         synchroniser = reference.gear(3).synchroniser
         table = metrics_table(prepared.model, synchroniser.cone_area_mm2, prepared.P[None, :], C[None, :], y[None, :],
