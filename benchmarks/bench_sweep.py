@@ -6,8 +6,8 @@ with the reference (scipy) and the compiled engine over the same samples, their 
 of the time spent inside the engine, and the peak resident memory of this process and of its
 worker processes.
 
-    /work/venv/bin/python benchmarks/bench_sweep.py                 # 4,000 runs per sweep
-    /work/venv/bin/python benchmarks/bench_sweep.py --runs 1000000  # the 10^6-run memory check
+    python benchmarks/bench_sweep.py                 # 4,000 runs per sweep
+    python benchmarks/bench_sweep.py --runs 1000000  # the 10^6-run memory check
 
 The study is the bundled example (every adjacent shift, -20...60 °C, scattered force, cone
 friction and alignment) resized to ``--runs``; ``--warm`` restricts it to 20...60 °C, where no
