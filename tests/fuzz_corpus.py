@@ -192,6 +192,11 @@ def argument_cases(folder: Path):
     cases.append(("shift --engine warp", ["shift", "4-3", "--engine", "warp"], "--engine"))
     cases.append(("reproduce --format gif", ["reproduce", "--out", str(folder / "r"), "--format", "gif"], "--format"))
     cases.append(("sweep --workers 0", ["sweep", str(folder / "s.toml"), "--out", str(folder / "o"), "--workers", "0"], "--workers"))
+    for value in ("abc", "2.5", ""):  # not a whole number: refused before the command runs, with what it allows
+        cases.append((f"sweep --workers {value}", ["sweep", str(folder / "s.toml"), "--out", str(folder / "o"), "--workers", value],
+                      "--workers"))
+        cases.append((f"drag --target {value}", ["drag", "--target", value, "--engaged", "4"], "--target"))
+        cases.append((f"fmu --fmi {value}", ["fmu", "4-3", "--out", str(folder / "d.fmu"), "--fmi", value], "--fmi"))
     return cases
 
 

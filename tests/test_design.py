@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from dctsync import design
-from dctsync.cli import main
+from _cli import run_cli
 from dctsync.reflection import RPM
 from dctsync.shift import shift_parameters, simulate_shift
 from dctsync.sweep import batch
@@ -19,11 +19,6 @@ LOOSE_THERMAL = {"specific_friction_work_limit_j_mm2": 10.0, "mean_friction_powe
 FORCE_ONLY = {"sleeve_force_n": (100.0, 4000.0)}
 
 
-def run_cli(capsys, *args):
-    with pytest.raises(SystemExit) as stop:
-        main([str(a) for a in args])
-    captured = capsys.readouterr()
-    return stop.value.code, captured.out, captured.err
 
 
 def gear_3_designs():

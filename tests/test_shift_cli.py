@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dctsync.cli import main
+from _cli import run_cli
 from dctsync.reflection import COMPONENTS
 from dctsync.shift import simulate_shift
 
@@ -18,12 +18,6 @@ TRACE_COLUMNS = (["time_s", "phase", "sleeve_position_mm", "sleeve_velocity_m_s"
                  + [f"{name}_nm" for name in COMPONENTS] + ["absolute_nm", "relative_nm", "net_drag_nm"])
 
 
-def run_cli(capsys, *args):
-    """Run ``dctsync ARGS``; return (exit code, stdout, stderr)."""
-    with pytest.raises(SystemExit) as stop:
-        main(list(args))
-    captured = capsys.readouterr()
-    return stop.value.code, captured.out, captured.err
 
 
 def test_shift_json_parses_and_reports_an_engaged_4_3(capsys, reference):
@@ -268,7 +262,8 @@ def test_help_gives_every_command_a_whole_summary(capsys):
     # a huge number is echoed short (%g), not as 300 digits
     (["--engine-speed-rpm", "1e308"], "error: --engine-speed-rpm = 1e+308: puts the engine at 1e+308 rpm"),
     # not a finite number: the range is named
-    (["--engine-speed-rpm", "nan"], "error: --engine-speed-rpm = nan: must be a finite number in rpm between engine.idle_speed_rpm"),
+    (["--engine-speed-rpm", "nan"], "error: --engine-speed-rpm = nan: must be a finite number in rpm between engine.idle_speed_rpm "
+                                    "and engine.max_speed_rpm of the transmission (750 and 7000 rpm for the reference)"),
     (["--temperature", "inf"], "error: --temperature = inf: must be a finite number between -40 and 150 °C"),
     (["--engine-speed-rpm", "abc"], "error: --engine-speed-rpm = 'abc': must be a number in rpm between"),
     (["--sleeve-force-n="], "error: --sleeve-force-n = '': must be a number between 10 and 20000 N"),
@@ -297,3 +292,18 @@ def test_time_options_of_the_chosen_law_are_accepted(capsys):
                              "--time-constant-s", "0.003", "--json")
     assert code == 0, err
     assert json.loads(out)["outcome"] == "engaged"
+
+
+@pytest.mark.parametrize("args, line", [
+    (["sweep", "study.toml", "--out", "runs", "--workers", "abc"], "error: --workers = 'abc': must be a whole number between 1 and 256"),
+    (["sweep", "study.toml", "--out", "runs", "--workers=2.5"], "error: --workers = '2.5': must be a whole number between 1 and 256"),
+    (["drag", "--target", "three", "--engaged", "4"], "error: --target = 'three': must be a whole number: a gear of the transmission"),
+    (["fmu", "4-3", "--out", "drag.fmu", "--fmi", "x"], "error: --fmi = 'x': must be 2 or 3"),
+])
+def test_a_whole_number_option_refuses_other_text_with_what_it_allows(capsys, tmp_path, monkeypatch, args, line):
+    monkeypatch.chdir(tmp_path)  # nothing may be written, wherever the command would have written
+    code, out, err = run_cli(capsys, *args)
+    assert (code, out) == (2, "")
+    assert err.startswith(line), err
+    assert err.count("\n") == 1 and len(err) < 300, err
+    assert list(tmp_path.iterdir()) == []

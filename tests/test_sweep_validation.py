@@ -52,9 +52,9 @@ def test_a_fast_integer_field_refuses_fractions_once_per_value():
 
 
 @pytest.mark.parametrize("name, values", [
-    ("engine_speed_rpm", [650.0, 700.0, 1499.9, 2500.0, 5999.0, 6500.0, 9000.0, np.inf, 2500.0]),
-    ("output_speed_rpm", [0.5, 1.0, 300.0, 1200.0, 2999.9, 20000.0, 25000.0, -5.0, 1200.0]),
-    ("vehicle_speed_kmh", [0.1, 10.0, 55.5, 130.0, 401.0]),
+    ("engine_speed_rpm", [650.0, 700.0, 1499.9, 2500.0, 5999.0, 6500.0, 9000.0, np.inf, 2500.0, np.nan, np.nan]),
+    ("output_speed_rpm", [0.5, 1.0, 300.0, 1200.0, 2999.9, 20000.0, 25000.0, -5.0, 1200.0, np.nan]),
+    ("vehicle_speed_kmh", [0.1, 10.0, 55.5, 130.0, 401.0, np.nan]),
 ])
 @pytest.mark.parametrize("shift", ["4-3", "1-2", "6-5"])
 def test_output_speeds_of_a_chunk_equal_output_speed_rpm_one_by_one(name, values, shift):
@@ -72,3 +72,6 @@ def test_output_speeds_of_a_chunk_equal_output_speed_rpm_one_by_one(name, values
             continue
         assert speed == expected and message == ""
     assert 0 < refused < len(values)
+    for value, message in zip(values, messages):  # a value that is no number is refused with the range too
+        if not np.isfinite(value):
+            assert "must be a finite number between" in message, message

@@ -7,6 +7,7 @@ for times in data files, ms only in tables for people, labelled.
 from __future__ import annotations
 
 import math
+from functools import partial
 import re
 
 import numpy as np
@@ -14,11 +15,15 @@ import pandas as pd
 import pytest
 
 from dctsync import cli
-from dctsync.cli import main
 from dctsync.reflection import RPM, breakdown, build_drag_model, drag_at_synchroniser
 from dctsync.shift import simulate_shift, undefined_reason
 from dctsync.studies.claims import Evidence
 from dctsync.studies.reproduce import _classical_table, comparison_markdown, in_seconds
+
+from _cli import run_cli
+
+#: ``dctsync ARGS`` on a 220-column console.
+run_wide = partial(run_cli, width=220)
 
 #: A unit or range in brackets as the help strings write them: "[rpm]", "[°C]", "[N m]", "[0, 1)".
 BRACKETED = re.compile(r"\[[^\]\[]+[\])]")
@@ -26,13 +31,6 @@ NUMBER = r"[+\-−]?(\d+\.?\d*|\.\d+)(e[+\-]?\d+)?"
 NUMERIC_CELL = re.compile(rf"^{NUMBER}( / {NUMBER})?$")
 
 
-def run_cli(capsys, monkeypatch, *args):
-    """``dctsync ARGS`` on a 220-column console; (exit code, stdout, stderr)."""
-    monkeypatch.setattr(cli.console, "_width", 220)
-    with pytest.raises(SystemExit) as stop:
-        main(list(args))
-    captured = capsys.readouterr()
-    return stop.value.code, captured.out, captured.err
 
 
 def _commands():
@@ -51,7 +49,7 @@ def test_every_help_text_keeps_its_bracketed_units(capsys, monkeypatch, name):
     # "[rpm]" used to be eaten as a rich markup tag: "Speed of the target's output shaft (sleeve) ."
     command = _commands()[name]
     expected = [token for param in command.params for token in BRACKETED.findall(getattr(param, "help", None) or "")]
-    code, out, err = run_cli(capsys, monkeypatch, name, "--help")
+    code, out, err = run_wide(capsys, name, "--help")
     assert code == 0, err
     shown = _squeezed(out)
     missing = [token for token in expected if _squeezed(token) not in shown]
@@ -59,8 +57,8 @@ def test_every_help_text_keeps_its_bracketed_units(capsys, monkeypatch, name):
 
 
 def test_the_reported_help_lines_show_rpm(capsys, monkeypatch):
-    assert "(sleeve)[rpm]" in _squeezed(run_cli(capsys, monkeypatch, "drag", "--help")[1])
-    assert "Targetspeedatstart[rpm](default:free-wheeling)" in _squeezed(run_cli(capsys, monkeypatch, "shift", "--help")[1])
+    assert "(sleeve)[rpm]" in _squeezed(run_wide(capsys, "drag", "--help")[1])
+    assert "Targetspeedatstart[rpm](default:free-wheeling)" in _squeezed(run_wide(capsys, "shift", "--help")[1])
 
 
 def _tables(text: str):
@@ -104,7 +102,7 @@ def _unlabelled_numeric_columns(text: str):
     ("drag", "--target", "3", "--engaged", "4"), ("components",), ("calibrate",),
 ])
 def test_every_numeric_column_of_a_cli_table_names_its_unit(capsys, monkeypatch, args):
-    code, out, err = run_cli(capsys, monkeypatch, *args)
+    code, out, err = run_wide(capsys, *args)
     assert code == 0, err
     tables = _tables(out)
     assert tables, out
@@ -118,13 +116,13 @@ def test_the_column_check_fails_on_a_column_without_unit():
 
 
 def test_shift_tables_show_the_units_the_issue_found_missing(capsys, monkeypatch):
-    out = run_cli(capsys, monkeypatch, "shift", "4-3")[1]
+    out = run_wide(capsys, "shift", "4-3")[1]
     for label in ("from [ms]", "duration [ms]", "speed-matching time [ms]", "engagement time [ms]",
                   "largest slip after unblocking [rpm]", "time [ms]"):
         assert label in out, label
-    fluid = run_cli(capsys, monkeypatch, "fluid")[1]
+    fluid = run_wide(capsys, "fluid")[1]
     assert "[kg/m³]" in fluid and "ν [m²/s]" in fluid
-    assert "free-wheel [rpm]" in run_cli(capsys, monkeypatch, "drag", "--all", "--temperature", "40")[1]
+    assert "free-wheel [rpm]" in run_wide(capsys, "drag", "--all", "--temperature", "40")[1]
 
 
 def test_data_files_carry_times_in_seconds():
@@ -160,7 +158,7 @@ NAN_WORD = re.compile(r"\bnan\b", re.IGNORECASE)
 
 def test_a_shift_that_times_out_shows_dashes_with_the_reason_not_nan(capsys, monkeypatch):
     # The issue: "speed-matching time nan" and a row of nan at 5 N (the smallest force is 1 N).
-    code, out, err = run_cli(capsys, monkeypatch, "shift", "4-3", "--sleeve-force-n", "10")
+    code, out, err = run_wide(capsys, "shift", "4-3", "--sleeve-force-n", "10")
     assert code == 0, err
     assert "timeout" in out
     assert not NAN_WORD.search(out)

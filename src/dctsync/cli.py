@@ -82,6 +82,10 @@ def _transmission(path: Optional[Path]) -> Transmission:
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 #: Options that name a file or folder: an empty value ("") would silently mean the current folder.
 PATH_OPTIONS = ("--out", "--csv", "--plot", "--transmission")
+#: Local worker processes a sweep accepts (--workers).
+WORKERS_RANGE = (1, 256)
+#: FMI versions dctsync fmu writes (--fmi).
+FMI_VERSIONS = (2, 3)
 
 
 def _same_file(first: Path, second: Path) -> bool:
@@ -628,8 +632,8 @@ def sweep(study: Path = typer.Argument(..., help="Study TOML file."),
     """
     from dctsync import sweep as sweeps
 
-    if workers is not None and not 1 <= workers <= 256:
-        raise BadInput(f"--workers = {workers}: must be between 1 and 256")
+    if workers is not None and not WORKERS_RANGE[0] <= workers <= WORKERS_RANGE[1]:
+        raise BadInput(f"--workers = {workers}: must be between {WORKERS_RANGE[0]} and {WORKERS_RANGE[1]}")
     summary = sweeps.run(sweeps.load_study(study), out, workers=workers, scheduler=scheduler, resume=resume,
                          force=force, allow_large=allow_large, progress=True)
     console.print(sweeps.format_summary(summary), markup=False, highlight=False, soft_wrap=True)
@@ -680,8 +684,8 @@ def fmu(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, e.
     from dctsync.fmu.table import read_grid
 
     _check_output(out, "--out", (".fmu",))
-    if fmi not in (2, 3):
-        raise BadInput(f"--fmi = {fmi}: must be 2 or 3")
+    if fmi not in FMI_VERSIONS:
+        raise BadInput(f"--fmi = {fmi}: must be {' or '.join(map(str, FMI_VERSIONS))}")
     if out.exists() and not force:
         raise BadInput(f"--out = {str(out)!r}: exists; add --force to overwrite it")
     trans = _transmission(transmission)
@@ -892,11 +896,13 @@ def _numeric_options() -> dict:
     from dctsync.fluid import REFERENCE_RANGE_C
     from dctsync.operating import OUTPUT_SPEED_RANGE_RPM, VEHICLE_SPEED_RANGE_KMH
 
+    engine = reference_transmission().engine
     temperature = f"between {REFERENCE_RANGE_C[0]:g} and {REFERENCE_RANGE_C[1]:g} °C (the reference fluid's validity range)"
     return {"--temperature": temperature, "-t": temperature,
             "--output-speed-rpm": f"between {OUTPUT_SPEED_RANGE_RPM[0]:g} and {OUTPUT_SPEED_RANGE_RPM[1]:g} rpm",
             "--vehicle-speed-kmh": f"between {VEHICLE_SPEED_RANGE_KMH[0]:g} and {VEHICLE_SPEED_RANGE_KMH[1]:g} km/h",
-            "--engine-speed-rpm": "in rpm between engine.idle_speed_rpm and engine.max_speed_rpm of the transmission",
+            "--engine-speed-rpm": f"in rpm between engine.idle_speed_rpm and engine.max_speed_rpm of the transmission "
+                                  f"({engine.idle_speed_rpm:g} and {engine.max_speed_rpm:g} rpm for the reference)",
             "--initial-speed-rpm": "between -20000 and 20000 rpm",
             "--sleeve-force-n": _schema_range("actuator.sleeve_force_n", "N"),
             "--rise-time-s": _schema_range("actuator.rise_time_s", "s"),
@@ -924,6 +930,29 @@ def _not_a_number_option(argv) -> Optional[str]:
     return None
 
 
+def _integer_options() -> dict:
+    """Each whole-number option and what it allows, for the refusal of a value that is not one."""
+    gear = "a whole number: a gear of the transmission (dctsync gears lists them)"
+    return {"--workers": f"a whole number between {WORKERS_RANGE[0]} and {WORKERS_RANGE[1]}",
+            "--target": gear, "--engaged": gear, "--fmi": " or ".join(map(str, FMI_VERSIONS))}
+
+
+def _not_an_integer_option(argv) -> Optional[str]:
+    """The refusal of the first whole-number option whose value is not one (``abc``, ``2.5``), with what
+    the option allows; None when every one is a whole number."""
+    allowed = _integer_options()
+    for index, token in enumerate(argv):
+        option, equals, value = token.partition("=")
+        if option not in allowed or (not equals and index + 1 >= len(argv)):
+            continue
+        value = value if equals else argv[index + 1]
+        try:
+            int(value)
+        except ValueError:
+            return f"{option} = {echo(value)}: must be {allowed[option]}"
+    return None
+
+
 def _empty_path_option(argv) -> Optional[str]:
     """The first path option given an empty value (``--out ""``), which would mean the current folder."""
     for index, token in enumerate(argv):
@@ -948,7 +977,7 @@ def main(argv=None):
         empty = _empty_path_option(argv)
         if empty is not None:
             raise BadInput(f"{empty} = '': empty; give a {'folder' if empty == '--out' else 'file'} name")
-        not_a_number = _not_a_number_option(argv)
+        not_a_number = _not_a_number_option(argv) or _not_an_integer_option(argv)
         if not_a_number is not None:
             raise BadInput(not_a_number)
         code = app(args=argv, standalone_mode=False)

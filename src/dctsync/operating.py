@@ -76,7 +76,7 @@ def _output_speed_rpm(transmission: Transmission, engaged: int, target: int, eng
         raise TransmissionError([(next(iter(given)), f"one operating point only: {names} were given; give one of "
                                                       "engine_speed_rpm, vehicle_speed_kmh or output_speed_rpm")])
     name, value = next(iter(given.items())) if given else ("output_speed_rpm", DEFAULT_OUTPUT_SPEED_RPM)
-    value = float(check.finite(name, value))
+    value = float(check.finite(name, value, _finite_allowed(transmission, name)))
     if name == "engine_speed_rpm":
         speed = value / engine_per_output(transmission, engaged, target)
     elif name == "vehicle_speed_kmh":
@@ -95,6 +95,16 @@ def _output_speed_rpm(transmission: Transmission, engaged: int, target: int, eng
     if problem:
         raise TransmissionError([(name, problem)])
     return speed
+
+
+def _finite_allowed(transmission: Transmission, name: str) -> str:
+    """What the operating point ``name`` allows, for the refusal of a value that is not a finite number."""
+    if name == "engine_speed_rpm":
+        engine = transmission.engine
+        return (f"a finite number between engine.idle_speed_rpm = {engine.idle_speed_rpm:g} and "
+                f"engine.max_speed_rpm = {engine.max_speed_rpm:g} rpm")
+    low, high = VEHICLE_SPEED_RANGE_KMH if name == "vehicle_speed_kmh" else OUTPUT_SPEED_RANGE_RPM
+    return f"a finite number between {low:g} and {high:g} {'km/h' if name == 'vehicle_speed_kmh' else 'rpm'}"
 
 
 def engine_speeds_rpm(transmission: Transmission, shift: str, output_speed: float) -> tuple[float, float]:
@@ -147,16 +157,17 @@ def output_speeds_rpm(transmission: Transmission, shift: str, name: str, values)
         values_left = values[~fine]
     else:
         values_left = values
-    for value in np.unique(values_left):
+    for value in np.unique(values_left):  # (NaNs are one value here: np.unique collapses them)
+        same = np.isnan(values) if np.isnan(value) else values == value
         try:
             speed = output_speed_rpm(transmission, shift, **{name: float(value)})
         except (TransmissionError, ValueError) as error:
             text = str(error)
             message = text if text.startswith(name) else f"{name} {text}"
-            for k in np.flatnonzero(values == value):
+            for k in np.flatnonzero(same):
                 messages[k] = message
             continue
-        speeds[values == value] = speed
+        speeds[same] = speed
     return speeds, messages
 
 
