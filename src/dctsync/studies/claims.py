@@ -168,14 +168,31 @@ def changes_sign(result: ShiftResult) -> bool:
     return bool(significant.size and significant.min() < 0.0 < significant.max())
 
 
+def aiding_share(t, resist) -> float:
+    """Share of ``[t[0], t[-1]]`` over which the drag aids synchronisation (``resist < 0``) [-].
+
+    ``resist`` [N m] is taken linear between the rows at times ``t`` [s] (the trace's own
+    interpolation): an interval whose ends differ in sign aids from its aiding end to the zero
+    crossing inside it, so the share does not depend on how finely the trace is sampled where the sign
+    changes. An exact zero neither aids nor resists.
+    """
+    t, resist = np.asarray(t, dtype=float), np.asarray(resist, dtype=float)
+    start, end = resist[:-1], resist[1:]
+    share = np.where((start < 0.0) & (end < 0.0), 1.0, 0.0)  # of each interval
+    rising = (start < 0.0) & (end >= 0.0)  # aids until the crossing
+    falling = (start >= 0.0) & (end < 0.0)  # aids from the crossing
+    share[rising] = start[rising] / (start[rising] - end[rising])
+    share[falling] = end[falling] / (end[falling] - start[falling])
+    return float(np.sum(np.diff(t) * share) / (t[-1] - t[0]))
+
+
 def aid_then_resist(result: ShiftResult):
     """Sign history of the drag in speed matching: fraction of the time aiding, and the history text."""
     rows = speed_matching_rows(result.trace)
     if len(rows) < 2:
         return math.nan, ""
     resist = opposing(result, rows["net_drag_nm"].to_numpy())
-    t = rows["time_s"].to_numpy()
-    aiding = float(np.sum(np.diff(t) * (0.5 * (resist[1:] + resist[:-1]) < 0.0)) / (t[-1] - t[0]))
+    aiding = aiding_share(rows["time_s"].to_numpy(), resist)
     significant = np.abs(resist) > 0.02 * np.max(np.abs(resist))
     signs = np.where(resist[significant] < 0.0, "aids", "resists")
     changes = [signs[0]] + [s for previous, s in zip(signs[:-1], signs[1:]) if s != previous] if signs.size else []
