@@ -219,3 +219,23 @@ def test_force_law_constant_from_the_entry_on_matches_the_reference_at_rtol_1e12
     assert state[hybrid.WORK] == pytest.approx(state_ode[hybrid.WORK], rel=1e-9)
     assert state[hybrid.DRAG_INT] == pytest.approx(state_ode[hybrid.DRAG_INT], abs=1e-9 * P[hybrid.P_CONE] * duration)
     assert state[hybrid.SLIP_DRAG_INT] == pytest.approx(state_ode[hybrid.SLIP_DRAG_INT], abs=1e-9 * state[hybrid.WORK])
+
+
+@pytest.mark.parametrize(("shift", "temperature", "speed"), SPREAD)
+def test_panel_edges_are_the_closed_form_kinks_of_drag_kinks(reference, shift, temperature, speed):
+    # One rule for the kinks: the quadrature's interior panel edges are the closed-form kinks strictly inside
+    # the interval, sorted and distinct, and each is one of the model's kinks (drag_kinks, which adds the clutch's
+    # scanned branch changes over the equilibrium bracket).
+    from dctsync.reflection import KINKS_PER_TERM, closed_form_kinks
+
+    model, P, start, atol = case(reference, shift, temperature, speed)
+    table, n = model.table, model.kind.size
+    low, high = model.equilibrium_bracket()
+    edges = np.empty(3 + KINKS_PER_TERM * (table.shape[0] - n))
+    count = quadrature.panel_edges(low, high, n, table, edges)
+    kinks = np.empty(1 + KINKS_PER_TERM * (table.shape[0] - n))
+    closed = kinks[:closed_form_kinks(table, n, low, high, kinks)]
+    interior = np.unique(closed[(closed > low) & (closed < high)])
+    assert interior.size >= 3  # zero slips, bearing thresholds, windage transitions
+    np.testing.assert_array_equal(edges[:count], np.concatenate([[low], interior, [high]]))
+    assert np.isin(np.unique(closed), model.kinks).all()

@@ -339,35 +339,67 @@ def _clutch_kinks(table, r, low, high, out):
     return count
 
 
-def drag_kinks(table: np.ndarray, n_elements: int, low: float, high: float) -> np.ndarray:
-    """Sorted target speeds in ``[low, high]`` [rad/s] where the net drag's slope jumps.
+@numba.njit(cache=True)
+def _add_kink(speed, low, high, out, count):
+    if low <= speed <= high:
+        out[count] = speed
+        count += 1
+    return count
 
-    From the folded terms of a drag table: every element's zero slip (its torque is odd, with a
-    cusp for the bearings' Coulomb part and the clutch's |slip|), the bearings' ramp edge and Harris
-    threshold, the windage's laminar-turbulent transition, and the clutch's branch changes (film
-    edge at r_o or r_i, switch of eq 12), the last found by a scan of :data:`KINK_SCAN_CELLS` cells
-    refined by bisection (a branch that holds within less than one cell can be missed). The mesh
-    loss has a kink where the torque through the mesh changes sign, which depends on the cone
-    torque, so it is not listed; the target speed 0 is (the mesh's sign).
+
+#: Most kinks :func:`closed_form_kinks` lists per term (a bearing's zero slip, ± Harris threshold, ± ramp edge).
+KINKS_PER_TERM = 5
+
+
+@numba.njit(cache=True)
+def closed_form_kinks(table, n_elements, low, high, out):
+    """The kinks of the net drag that the folded terms give in closed form, in ``[low, high]`` [rad/s].
+
+    Target speeds where a term's slope jumps, from its speed ratio and offset alone (no search):
+    every bearing, windage and clutch term's zero slip (a Coulomb part, a |slip|), a bearing term's
+    Harris threshold and ramp edge (:data:`BEARING_RAMP_SPEED`) and a windage term's
+    laminar-turbulent transition, each on both sides of zero slip, and the target speed 0 (the
+    mesh loss's sign). The clutch's branch changes need a scan (:func:`drag_kinks`). Unsorted, with
+    repeats; ``out`` must hold ``1 + KINKS_PER_TERM`` times the table's term rows. Returns the count.
     """
-    speeds = [0.0]
+    if out.shape[0] < 1 + KINKS_PER_TERM * (table.shape[0] - n_elements):
+        raise ValueError("closed_form_kinks: out holds fewer than 1 + KINKS_PER_TERM per term row")
+    count = _add_kink(0.0, low, high, out, 0)
     a = _COEFFICIENTS
     for r in range(n_elements, table.shape[0]):
         code, k, c = table[r, _CODE], table[r, _DK], table[r, _DC]
-        if code == BEARING_TERM:
-            slips = (0.0, table[r, a + 3], table[r, a + 4])
-        elif code == WINDAGE_TERM:
-            slips = (0.0, table[r, a])
-        elif code == CLUTCH_TERM:
-            slips = (0.0,)
-            out = np.empty(16)
-            speeds.extend(out[:_clutch_kinks(table, r, float(low), float(high), out)].tolist())
-        else:
+        if k == 0.0 or not (code == BEARING_TERM or code == WINDAGE_TERM or code == CLUTCH_TERM):
             continue
-        if k != 0.0:
-            speeds.extend((sign * slip - c) / k for slip in slips for sign in (1.0, -1.0))
-    found = np.unique(np.array(speeds))
-    return found[(found >= low) & (found <= high)]
+        count = _add_kink(-c / k, low, high, out, count)
+        for sign in (1.0, -1.0):
+            if code == BEARING_TERM:
+                count = _add_kink((sign * table[r, a + 3] - c) / k, low, high, out, count)
+                count = _add_kink((sign * table[r, a + 4] - c) / k, low, high, out, count)
+            elif code == WINDAGE_TERM:
+                count = _add_kink((sign * table[r, a] - c) / k, low, high, out, count)
+    return count
+
+
+def drag_kinks(table: np.ndarray, n_elements: int, low: float, high: float) -> np.ndarray:
+    """Sorted target speeds in ``[low, high]`` [rad/s] where the net drag's slope jumps.
+
+    From the folded terms of a drag table: the kinks in closed form (:func:`closed_form_kinks`:
+    every element's zero slip, the bearings' ramp edge and Harris threshold, the windage's
+    laminar-turbulent transition, the target speed 0 for the mesh's sign) and the clutch's branch
+    changes (film edge at r_o or r_i, switch of eq 12), found by a scan of :data:`KINK_SCAN_CELLS`
+    cells refined by bisection (a branch that holds within less than one cell can be missed). The
+    mesh loss has a kink where the torque through the mesh changes sign, which depends on the cone
+    torque, so it is not listed.
+    """
+    low, high = float(low), float(high)
+    out = np.empty(1 + KINKS_PER_TERM * (table.shape[0] - n_elements))
+    speeds = [out[:closed_form_kinks(table, n_elements, low, high, out)]]
+    for r in range(n_elements, table.shape[0]):
+        if table[r, _CODE] == CLUTCH_TERM:
+            found = np.empty(16)
+            speeds.append(found[:_clutch_kinks(table, r, low, high, found)])
+    found = np.unique(np.concatenate(speeds))
+    return found[(found >= low) & (found <= high)]  # a scan's last cell may end an ulp past high
 
 
 def fold_drag_tables(kind, dk, dc, params_all, on_idler, target_cone):

@@ -11,17 +11,16 @@ entry speed to the sleeve's (synchronism), and so is every other state the model
 - the cone work ``∫ T_C,0 f |slip| dt`` [J], ``∫ T_D dt`` [N m s] and ``∫ slip T_D dt`` [J];
 
 all five as ``∫ g(ω) I / N(ω) dω`` sharing each drag evaluation. The integrals are adaptive
-Gauss–Kronrod 7/15 over panels whose edges are the drag's kinks that the drag table lists cheaply
+Gauss–Kronrod 7/15 over panels whose edges are the drag's kinks that the drag table lists in closed form
 (every term's zero slip, the bearings' ramp edge and Harris threshold, the windage transition, the
-mesh's sign at standstill: :func:`dctsync.reflection.drag_kinks`); the clutch's branch changes are
-left to the subdivision. Where the quadrature cannot go, the phase is integrated by the ODE as
-before (:func:`speed_matching` returns it untouched): a force that changes over the phase (a ramp
-still rising, a table that changes, any first-order law), the time limit reached inside the phase, a
-net torque toward synchronism near zero somewhere (a stall or near-stall: the ODE's own stall test
-decides), or no convergence. At the located event the state is set exactly as the ODE's would be
-there, and the model's own :func:`~dctsync.engine.model.observe` and
-:func:`~dctsync.engine.model.transition` end the phase (unblocking test, peak drag), so the exit is
-the model's code.
+mesh's sign at standstill: :func:`dctsync.reflection.closed_form_kinks`); the clutch's branch changes
+are left to the subdivision. Where the quadrature cannot go, the phase is integrated by the ODE as
+before (:func:`speed_matching` returns it untouched): a force that changes over the phase (a ramp still
+rising, a table that changes, any first-order law), the time limit reached inside the phase, a net
+torque toward synchronism near zero somewhere (a stall or near-stall: the ODE's own stall test decides),
+or no convergence. At the located event the state is set exactly as the ODE's would be there, and the
+model's own :func:`~dctsync.engine.model.observe` and :func:`~dctsync.engine.model.transition` end the
+phase (unblocking test, peak drag), so the exit is the model's code.
 """
 
 from __future__ import annotations
@@ -59,7 +58,7 @@ from dctsync.engine.model import (
     rhs,
     transition,
 )
-from dctsync.reflection import _CODE, _COEFFICIENTS, _DC, _DK, BEARING_TERM, CLUTCH_TERM, WINDAGE_TERM
+from dctsync.reflection import KINKS_PER_TERM, closed_form_kinks
 
 #: Relative tolerance of each panel's Gauss–Kronrod error estimate ``|K15 - G7|``, against the
 #: integral of the integrand's magnitude over the whole phase shared out by panel width. ``|K15 - G7|``
@@ -112,39 +111,23 @@ def constant_force_from(t, P):
 
 
 @numba.njit(cache=True)
-def _add_edge(speed, low, high, edges, count):
-    """Append ``speed`` to ``edges`` if strictly inside ``(low, high)`` and there is room."""
-    if low < speed < high and count < edges.shape[0]:
-        edges[count] = speed
-        count += 1
-    return count
-
-
-@numba.njit(cache=True)
 def panel_edges(low, high, n_elements, params, edges):
     """Fill ``edges`` with ``low``, the drag's kinks inside ``(low, high)`` in order, and ``high``.
 
-    The kinks are those of :func:`dctsync.reflection.drag_kinks` that the folded terms of the drag
-    table give without a search: each term's zero slip, a bearing term's Harris threshold and ramp
-    edge, a windage term's transition, and the target speed 0 (the mesh loss's sign); the clutch's
-    branch changes are left to the adaptive subdivision. A bare element table (no terms) gives none
-    but 0. Returns the number of edges written [-].
+    The kinks are the drag table's closed-form ones (:func:`dctsync.reflection.closed_form_kinks`:
+    each term's zero slip, a bearing term's Harris threshold and ramp edge, a windage term's
+    transition, the target speed 0 for the mesh loss's sign); the clutch's branch changes are left
+    to the adaptive subdivision. ``edges`` must hold ``3 + KINKS_PER_TERM * (params.shape[0] - n_elements)``.
+    Returns the number of edges written [-].
     """
+    kinks = np.empty(1 + KINKS_PER_TERM * (params.shape[0] - n_elements))
+    n_kinks = closed_form_kinks(params, n_elements, low, high, kinks)
     edges[0] = low
-    count = _add_edge(0.0, low, high, edges, 1)
-    a = _COEFFICIENTS
-    for r in range(n_elements, params.shape[0]):
-        code = params[r, _CODE]
-        k, c = params[r, _DK], params[r, _DC]
-        if k == 0.0 or not (code == BEARING_TERM or code == WINDAGE_TERM or code == CLUTCH_TERM):
-            continue
-        count = _add_edge(-c / k, low, high, edges, count)
-        for sign in (1.0, -1.0):
-            if code == BEARING_TERM:
-                count = _add_edge((sign * params[r, a + 3] - c) / k, low, high, edges, count)
-                count = _add_edge((sign * params[r, a + 4] - c) / k, low, high, edges, count)
-            elif code == WINDAGE_TERM:
-                count = _add_edge((sign * params[r, a] - c) / k, low, high, edges, count)
+    count = 1
+    for i in range(n_kinks):
+        if low < kinks[i] < high:
+            edges[count] = kinks[i]
+            count += 1
     for i in range(2, count):  # insertion sort of the interior edges
         value = edges[i]
         j = i - 1
@@ -157,10 +140,8 @@ def panel_edges(low, high, n_elements, params, edges):
         if edges[i] > edges[unique - 1]:
             edges[unique] = edges[i]
             unique += 1
-    if unique < edges.shape[0]:
-        edges[unique] = high
-        unique += 1
-    return unique
+    edges[unique] = high
+    return unique + 1
 
 
 @numba.njit(cache=True, inline="always")
@@ -222,7 +203,7 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
     ``STALL_FRACTION`` of the cone torque, a non-finite value, or more than ``MAX_PANELS`` panels.
     """
     low, high = min(omega_start, omega_end), max(omega_start, omega_end)
-    edges = np.empty(128)
+    edges = np.empty(3 + KINKS_PER_TERM * (params.shape[0] - kind.shape[0]))
     n_edges = panel_edges(low, high, kind.shape[0], params, edges)
     nodes = np.empty((15, N_INTEGRALS))
     # a stack of evaluated panels, the next one in speed order on top
