@@ -28,6 +28,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from dctsync.engine._trace import record_row
 from dctsync.engine.model import (
     C_CONE_DIRECTION,
     C_GUARD_OFFSET,
@@ -263,17 +264,6 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
 
 
 @numba.njit(cache=True)
-def _record_row(t, y, times, states, phases, n_records):
-    if n_records < times.shape[0]:
-        times[n_records] = t
-        for i in range(N_STATE):
-            states[n_records, i] = y[i]
-        phases[n_records] = SPEED_MATCHING
-        n_records += 1
-    return n_records
-
-
-@numba.njit(cache=True)
 def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, kind, dk, dc, params, on_idler,
                   target_cone, scratch, times, states, phases, n_records):
     """Trace rows over phase III from its entry ``(t, y)``: the accepted panels, each split into equal
@@ -283,7 +273,7 @@ def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, ki
     nodes = np.empty((15, N_INTEGRALS))
     result = np.empty((1, 3 * N_INTEGRALS))
     row = y.copy()
-    n_records = _record_row(t, row, times, states, phases, n_records)
+    n_records = record_row(t, row, SPEED_MATCHING, times, states, phases, n_records)
     time = t
     a = omega_start
     for p in range(n_accepted):
@@ -299,7 +289,7 @@ def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, ki
             row[DRAG_INT] += result[0, 3]
             row[SLIP_DRAG_INT] += result[0, 4]
             if not (p == n_accepted - 1 and part == parts - 1):  # the exit row is the event's own
-                n_records = _record_row(time, row, times, states, phases, n_records)
+                n_records = record_row(time, row, SPEED_MATCHING, times, states, phases, n_records)
         a = b
     return n_records
 
@@ -351,6 +341,6 @@ def speed_matching(t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scra
     drag = rhs(SPEED_MATCHING, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, rate)
     observe(SPEED_MATCHING, t, y, rate, drag, P, C)
     if record:
-        n_records = _record_row(t, y, times, states, phases, n_records)
+        n_records = record_row(t, y, SPEED_MATCHING, times, states, phases, n_records)
     return transition(SPEED_MATCHING, 1, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch), t, \
         n_records
