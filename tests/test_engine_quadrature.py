@@ -222,6 +222,30 @@ def test_force_law_constant_from_the_entry_on_matches_the_reference_at_rtol_1e12
 
 
 @pytest.mark.parametrize(("shift", "temperature", "speed"), SPREAD)
+def test_peak_drag_of_speed_matching_is_the_model_rule_in_both_engines(reference, shift, temperature, speed):
+    # The peak drag of III is _peak_drag's 65 samples from the entry speed to the exit speed, at the cone torque
+    # of the exit. The quadrature's exit is the sleeve speed exactly, with the entry's cone torque (constant
+    # force): its peak is the stall scan's (C_SCAN_PEAK), bit for bit the rule recomputed. The reference
+    # engine's exit is its located event, just past synchronism: the rule recomputed there.
+    from dctsync.engine import reference as reference_engine
+
+    model, P, start, atol = case(reference, shift, temperature, speed)
+    scratch = np.empty(model.kind.size)
+    fast = run(model, P, start, atol)
+    ode = reference_engine.simulate(start, P, model.arrays, RTOL["reference"], atol, True)
+    sleeve = P[hybrid.P_SLEEVE_SPEED]
+    for result, reused in ((fast, True), (ode, False)):
+        C = result[1]
+        exit_speed = speed_matching_exit(result)[1][hybrid.OMEGA]
+        assert (exit_speed == sleeve) == reused
+        cone = C[hybrid.C_CONE_DIRECTION] * P[hybrid.P_CONE]
+        peak = hybrid._peak_drag(C[hybrid.C_SLIP_MATCH_START] + sleeve, exit_speed, cone, P, *model.arrays, scratch)
+        assert C[hybrid.C_PEAK_DRAG] == peak
+        assert C[hybrid.C_SCAN_CONE] == cone
+    assert fast[1][hybrid.C_SCAN_PEAK] == fast[1][hybrid.C_PEAK_DRAG]
+
+
+@pytest.mark.parametrize(("shift", "temperature", "speed"), SPREAD)
 def test_panel_edges_are_the_closed_form_kinks_of_drag_kinks(reference, shift, temperature, speed):
     # One rule for the kinks: the quadrature's interior panel edges are the closed-form kinks strictly inside
     # the interval, sorted and distinct, and each is one of the model's kinks (drag_kinks, which adds the clutch's

@@ -127,7 +127,12 @@ C_RING_IMPACT_ENERGY = 29  # kinetic energy of the sleeve stopped by the ring ch
 C_DOG_IMPULSE = 30  # axial impulse of the dog teeth on the sleeve: landings plus chamfer contact [N s]
 C_DOG_PEAK_FORCE = 31  # largest axial contact force of the dog chamfers on the sleeve in VI [N]
 C_PEAK_POWER = 32  # largest cone friction power in III, T_C |slip| at the force of the instant [W]
-N_CONTEXT = 33
+# The largest |drag| over the stall scan's samples at III's entry, the entry and synchronism included (the
+# samples of _peak_drag from the entry to the sleeve speed), NaN where its start is not the exit's; and the
+# cone torque it was sampled at [N m]
+C_SCAN_PEAK = 33
+C_SCAN_CONE = 34
+N_CONTEXT = 35
 
 MAX_APEX_CROSSINGS = 3
 #: At the time limit in speed matching, a net torque toward synchronism below this fraction of the
@@ -487,6 +492,7 @@ def start(y, P, C, initial_speed):
     C[C_DOG_IMPULSE] = np.nan
     C[C_DOG_PEAK_FORCE] = np.nan
     C[C_PEAK_POWER] = np.nan
+    C[C_SCAN_PEAK] = np.nan
     phase = _enter(FREE_TRAVEL, 0.0, y, C)
     finite = np.isfinite(initial_speed)
     for i in range(N_PARAMS):
@@ -553,9 +559,12 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
     slip = y[OMEGA] - P[P_SLEEVE_SPEED]
     fraction = force_fraction(t, P)
     if phase == SPEED_MATCHING:
-        C[C_PEAK_DRAG] = _peak_drag(C[C_SLIP_MATCH_START] + P[P_SLEEVE_SPEED], y[OMEGA],
-                                    C[C_CONE_DIRECTION] * P[P_CONE] * fraction, P, kind, dk, dc, params, on_idler,
-                                    target_cone, scratch)
+        cone = C[C_CONE_DIRECTION] * P[P_CONE] * fraction
+        if y[OMEGA] == P[P_SLEEVE_SPEED] and cone == C[C_SCAN_CONE] and not np.isnan(C[C_SCAN_PEAK]):
+            C[C_PEAK_DRAG] = C[C_SCAN_PEAK]  # the same samples at the same cone torque: the entry's scan has them
+        else:
+            C[C_PEAK_DRAG] = _peak_drag(C[C_SLIP_MATCH_START] + P[P_SLEEVE_SPEED], y[OMEGA], cone, P, kind, dk, dc,
+                                        params, on_idler, target_cone, scratch)
     if phase == DOG_INDEXING:  # the chamfer's axial impulse over this indexing: G(exit) - G(entry)
         C[C_DOG_IMPULSE] += _axial_momentum_balance(t, y, P)
     if guard == 0:
@@ -592,10 +601,15 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         C[C_PEAK_DRAG] = abs(drag)
         if direction * (cone + drag) <= 0.0:
             return _finish(C, t, TIMEOUT, 9)
-        stall = _stall_speed(y[OMEGA], direction, cone, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+        stall, peak = _stall_speed(y[OMEGA], direction, cone, drag, P, kind, dk, dc, params, on_idler, target_cone,
+                                   scratch)
         if np.isfinite(stall):
             C[C_PEAK_DRAG] = _peak_drag(y[OMEGA], stall, cone, P, kind, dk, dc, params, on_idler, target_cone, scratch)
             return _finish(C, t, TIMEOUT, 9)
+        # The exit samples the peak drag from C_SLIP_MATCH_START + sleeve speed: the scan's samples where that is
+        # this speed, to the bit.
+        C[C_SCAN_PEAK] = peak if slip + P[P_SLEEVE_SPEED] == y[OMEGA] else np.nan
+        C[C_SCAN_CONE] = cone
         return _enter(SPEED_MATCHING, t, y, C)
     if phase == SPEED_MATCHING:
         direction = C[C_CONE_DIRECTION]
@@ -639,12 +653,19 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
     return _finish(C, t, ENGAGED, 1)
 
 
+#: Samples of the drag over speed matching's speed interval, its ends included (the peak drag metric).
 PEAK_SAMPLES = 65
 
 
 @numba.njit(cache=True)
-def _stall_speed(omega_start, direction, cone, P, kind, dk, dc, params, on_idler, target_cone, scratch):
-    """The first sampled speed short of synchronism where the drag stalls speed matching, else NaN [rad/s].
+def _sample_speed(omega_start, omega_end, i):
+    """Speed of sample ``i`` of ``PEAK_SAMPLES`` evenly spaced from ``omega_start`` to ``omega_end`` [rad/s]."""
+    return omega_start + (omega_end - omega_start) * i / (PEAK_SAMPLES - 1)
+
+
+@numba.njit(cache=True)
+def _stall_speed(omega_start, direction, cone, entry_drag, P, kind, dk, dc, params, on_idler, target_cone, scratch):
+    """The first sampled speed short of synchronism where the drag stalls speed matching, and the peak drag.
 
     In phase III the torque on the gear, cone plus drag, depends on its speed alone: the speed is a
     one-dimensional autonomous motion, which cannot pass a speed where the net torque toward
@@ -652,14 +673,24 @@ def _stall_speed(omega_start, direction, cone, P, kind, dk, dc, params, on_idler
     interior points from ``omega_start`` to the sleeve speed, the speeds can never match: the run is
     a stall (reason 9) decided at the phase's entry instead of at the time limit. A stall between two
     samples, or between the last one and synchronism, is still found at the time limit
-    (:data:`STALL_FRACTION`). ``cone`` is the signed cone torque the stall is judged at [N m].
+    (:data:`STALL_FRACTION`). ``cone`` is the signed cone torque the stall is judged at and
+    ``entry_drag`` the drag at ``omega_start`` with it [N m].
+
+    Returns ``(stall speed [rad/s], NaN)`` at a stall, else ``(NaN, peak)``: ``peak`` the largest |drag|
+    over the samples and both ends, which are :func:`_peak_drag`'s from ``omega_start`` to the sleeve
+    speed [N m] (one more evaluation, at the last one), taken in its order.
     """
+    sleeve = P[P_SLEEVE_SPEED]
+    peak = max(0.0, abs(entry_drag))
     for i in range(1, PEAK_SAMPLES - 1):
-        omega = omega_start + (P[P_SLEEVE_SPEED] - omega_start) * i / (PEAK_SAMPLES - 1)
+        omega = _sample_speed(omega_start, sleeve, i)
         drag = drag_torque(omega, cone, False, P, kind, dk, dc, params, on_idler, target_cone, scratch)
         if direction * (cone + drag) <= 0.0:
-            return omega
-    return np.nan
+            return omega, np.nan
+        peak = max(peak, abs(drag))
+    last = _sample_speed(omega_start, sleeve, PEAK_SAMPLES - 1)
+    drag = drag_torque(last, cone, False, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+    return np.nan, max(peak, abs(drag))
 
 
 @numba.njit(cache=True)
@@ -672,7 +703,7 @@ def _peak_drag(omega_start, omega_end, cone, P, kind, dk, dc, params, on_idler, 
     """
     peak = 0.0
     for i in range(PEAK_SAMPLES):
-        omega = omega_start + (omega_end - omega_start) * i / (PEAK_SAMPLES - 1)
+        omega = _sample_speed(omega_start, omega_end, i)
         peak = max(peak, abs(drag_torque(omega, cone, False, P, kind, dk, dc, params, on_idler, target_cone, scratch)))
     return peak
 
