@@ -147,7 +147,7 @@ ENTRY_PROBE = 1e-10
 MAX_ENTRY_EVENTS = 16
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def force_fraction(t, P):
     """Actuator force at time ``t`` as a fraction of the settled force ``P[P_FORCE]`` [-].
 
@@ -246,7 +246,7 @@ def phase_film(phase):
     return phase == FREE_TRAVEL or phase == TO_DOG or phase == DOG_INDEXING
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def cone_and_index(phase, P, C, fraction):
     """(torque the synchroniser passes to the idler, index torque magnitude) in ``phase`` [N m].
 
