@@ -44,6 +44,8 @@ _observe = numba.njit(inline="always")(observe.py_func)
 
 EVENT_TIME_TOLERANCE = 1e-12  # [s]
 MAX_STEPS = 200_000
+#: Largest growth of the step after an accepted one (Hairer, Nørsett & Wanner, Solving ODEs I, §II.4).
+MAX_GROWTH = 5.0
 
 # Dormand–Prince 5(4) tableau.
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -211,12 +213,14 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         if record:
             n_records = _record(t, y, phase, times, states, phases, n_records)
         _guards(phase, t, y, P, C, g_old)
+        growth = MAX_GROWTH
         while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
             drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,
                              y_new, error)
             norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED], C[C_THETA_ENTRY])
             if norm <= 1.0:
                 break
+            growth = 1.0  # no growth right after a rejection (Hairer's DOPRI5): it would be rejected again
             if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
                 C[C_END_TIME] = t
                 C[C_REASON] = 10
@@ -237,14 +241,16 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 y[i] = y_new[i]
                 k[0, i] = k[6, i]  # (= f, the last stage)
             drag = drag_new
-            h *= min(5.0, 0.9 * max(norm, 1e-10) ** -0.2)
+            h *= min(growth, 0.9 * max(norm, 1e-10) ** -0.2)
             continue
         # Newton on the length of a retaken exact step, started from the continuous extension's
         # estimate and kept inside the bracket [lo, hi] (bisection when it would leave it). The guard's
         # rate comes from the derivative at the step's end (first-same-as-last), so a retake costs one
-        # step. It ends just past the crossing, within EVENT_TIME_TOLERANCE.
+        # step. Each try aims half the tolerance past the estimated crossing, and a step that ends past
+        # the crossing by at most EVENT_TIME_TOLERANCE is taken: the 4th-order estimate is usually that
+        # close already, so one retake locates most events.
         lo, hi = 0.0, h
-        step = best * h
+        step = min(best * h + 0.5 * EVENT_TIME_TOLERANCE, h)
         for _attempt in range(60):
             drag_new = _step(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage,
                              f, y_new, error)
@@ -264,11 +270,9 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 work[i] = y_new[i] + probe * f[i]
             _guards(phase, t + step + probe, work, P, C, g_work)
             rate = (g_work[fired] - value) / probe
-            candidate = step - value / rate if rate != 0.0 else 0.5 * (lo + hi)
-            if value <= 0.0:
-                candidate += 0.5 * EVENT_TIME_TOLERANCE  # aim just past the crossing
-            if abs(candidate - step) <= 0.25 * EVENT_TIME_TOLERANCE and value > 0.0:
-                break
+            if value > 0.0 and rate > 0.0 and value / rate <= EVENT_TIME_TOLERANCE:
+                break  # the crossing lies within the tolerance before this step's end
+            candidate = step - value / rate + 0.5 * EVENT_TIME_TOLERANCE if rate != 0.0 else 0.5 * (lo + hi)
             if not (lo < candidate < hi) and not (candidate == hi and value <= 0.0):
                 candidate = 0.5 * (lo + hi)
             step = candidate
