@@ -25,6 +25,10 @@ from dctsync.transmission import reference_transmission
 TRANSMISSIONS = {variant: reference_transmission().with_values({"model_variant": variant})
                  for variant in ("paper", "corrected")}
 SHIFTS = ["1-2", "2-1", "2-3", "3-2", "3-4", "4-3", "4-5", "5-4", "5-6", "6-5"]
+#: Worst |folded - element by element| over the sum of the element torques' magnitudes: the folded terms
+#: regroup the same arithmetic (merged coefficients, one log of the clutch slip for all its powers), so
+#: the two differ by rounding only (measured 1.1e-15 over the dense grids below).
+FOLDED_RTOL = 1e-14
 
 
 @numba.njit(cache=True)
@@ -46,22 +50,42 @@ def _model(variant, shift, temperature_c, output_speed_rpm):
     return build_drag_model(transmission, target, engaged, output_speed_rpm * RPM, temperature_c)
 
 
+def _assert_folded_is_the_element_sum(out):
+    # Relative to the sum of the element torques' magnitudes, which is the scale of the rounding where the
+    # net drag cancels (at a balance it is zero).
+    worst = np.max(np.abs(out[:, 0] - out[:, 1]) / np.where(out[:, 2] > 0.0, out[:, 2], 1.0))
+    assert worst <= FOLDED_RTOL
+
+
 @settings(max_examples=60, deadline=None)
 @given(variant=st.sampled_from(["paper", "corrected"]), shift=st.sampled_from(SHIFTS),
        temperature_c=st.floats(-20.0, 120.0), output_speed_rpm=st.floats(100.0, 6000.0), film=st.booleans(),
        seed=st.integers(0, 2**32 - 1))
 def test_flat_kernel_equals_the_element_by_element_sum(variant, shift, temperature_c, output_speed_rpm, film, seed):
-    # The folded terms only regroup the same arithmetic, so the two agree to rounding: relative to the
-    # sum of the element torques' magnitudes, which is the scale of the rounding where the net drag
-    # cancels (at a balance it is zero).
     model = _model(variant, shift, temperature_c, output_speed_rpm)
     rng = np.random.default_rng(seed)
     low, high = model.equilibrium_bracket()
     span = high - low
     omegas = np.concatenate([rng.uniform(low - span, high + span, 200), model.kinks, [0.0, model.sleeve_speed]])
     cones = rng.uniform(-60.0, 60.0, omegas.size) * rng.integers(0, 2, omegas.size)
-    out = _both(omegas, cones, film, *model.arrays)
-    assert np.all(np.abs(out[:, 0] - out[:, 1]) <= 1e-13 * out[:, 2])
+    _assert_folded_is_the_element_sum(_both(omegas, cones, film, *model.arrays))
+
+
+@pytest.mark.parametrize("variant", ["paper", "corrected"])
+@pytest.mark.parametrize("temperature_c", [-30.0, 0.0, 40.0, 100.0, 140.0])
+def test_flat_kernel_equals_the_element_sum_on_a_dense_grid(variant, temperature_c):
+    # Every adjacent shift of the reference at the engine's 1500 rpm: 4001 speeds over three times the
+    # equilibrium bracket, every kink (where a branch of a term changes), films on and off, with and
+    # without a cone torque loading the mesh.
+    for shift in SHIFTS:
+        model = _model(variant, shift, temperature_c, 1500.0)
+        low, high = model.equilibrium_bracket()
+        span = high - low
+        omegas = np.concatenate([np.linspace(low - span, high + span, 4001), model.kinks,
+                                 [0.0, model.sleeve_speed, model.locked_speed]])
+        for film in (False, True):
+            for cone in (0.0, -40.0):
+                _assert_folded_is_the_element_sum(_both(omegas, np.full(omegas.size, cone), film, *model.arrays))
 
 
 def test_flat_kernel_merges_bearings_and_linear_elements():
@@ -127,4 +151,4 @@ def test_a_bare_element_table_still_gives_the_net_drag():
     bare = _both(omegas, np.zeros(omegas.size), True, model.kind, model.dk, model.dc, model.params, model.on_idler,
                  model.target_cone)
     np.testing.assert_array_equal(bare[:, 0], bare[:, 1])
-    assert np.all(np.abs(bare[:, 0] - folded[:, 0]) <= 1e-13 * folded[:, 2]) and np.any(bare[:, 0] != 0.0)
+    assert np.all(np.abs(bare[:, 0] - folded[:, 0]) <= FOLDED_RTOL * folded[:, 2]) and np.any(bare[:, 0] != 0.0)

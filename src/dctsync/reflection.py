@@ -197,6 +197,7 @@ def reflected_element_torques(omega, cone_torque, target_cone_film, kind, dk, dc
 TABLE_COLUMNS = 5 + 1 + CLUTCH_CASE_SIZE
 #: Term codes (column 0 of a term row).
 LINEAR_TERM, BEARING_TERM, WINDAGE_TERM, CLUTCH_TERM, MESH_TERM = 1.0, 2.0, 3.0, 4.0, 5.0
+_LINEAR_CODE, _BEARING_CODE, _WINDAGE_CODE, _CLUTCH_CODE, _MESH_CODE = 1, 2, 3, 4, 5  # (as integers)
 # Term row: code, dk, dc, on the target idler (0/1), the target's own cone film (0/1), coefficients.
 _CODE, _DK, _DC, _IDLER, _FILM, _COEFFICIENTS = range(6)
 
@@ -487,21 +488,22 @@ def _folded_net_drag(omega, cone_torque, target_cone_film, n, params):
     mesh = -1
     a = _COEFFICIENTS
     for r in range(n, params.shape[0]):
-        code = params[r, _CODE]
-        if params[r, _FILM] != 0.0 and not target_cone_film:
-            continue
-        if code == LINEAR_TERM:
-            torque = params[r, a] * omega + params[r, a + 1]
-        elif code == BEARING_TERM:
+        # the code as an integer: one compare per case (a float's also tests for NaN), the frequent ones first
+        code = int(params[r, _CODE])
+        if code == _WINDAGE_CODE:
+            k = params[r, _DK]
+            torque = -_windage_drag_speed(k * omega + params[r, _DC], params[r, a], params[r, a + 1], params[r, a + 2],
+                                          params[r, a + 3], params[r, a + 4], params[r, a + 5]) * k
+        elif code == _BEARING_CODE:
             k = params[r, _DK]
             delta = k * omega + params[r, _DC]
             torque = -_bearing_ramp(_bearing_drag_harris_speed(delta, params[r, a], params[r, a + 1], params[r, a + 2],
                                                                params[r, a + 3]), delta, params[r, a + 4]) * k
-        elif code == WINDAGE_TERM:
-            k = params[r, _DK]
-            torque = -_windage_drag_speed(k * omega + params[r, _DC], params[r, a], params[r, a + 1], params[r, a + 2],
-                                          params[r, a + 3], params[r, a + 4], params[r, a + 5]) * k
-        elif code == CLUTCH_TERM:
+        elif code == _LINEAR_CODE:
+            if params[r, _FILM] != 0.0 and not target_cone_film:
+                continue  # (only a linear term holds a cone film)
+            torque = params[r, a] * omega + params[r, a + 1]
+        elif code == _CLUTCH_CODE:
             k = params[r, _DK]
             torque = -_clutch_pack_drag_speed(
                 k * omega + params[r, _DC], params[r, a], params[r, a + 1], params[r, a + 2], params[r, a + 3],
@@ -509,7 +511,7 @@ def _folded_net_drag(omega, cone_torque, target_cone_film, n, params):
                 params[r, a + 9], params[r, a + 10], params[r, a + 11], params[r, a + 12], params[r, a + 13],
                 params[r, a + 14]) * k
         else:
-            if code == MESH_TERM:
+            if code == _MESH_CODE:
                 mesh = r
             continue  # (a row of zeros pads a table to the length of others)
         total += torque

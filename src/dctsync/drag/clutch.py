@@ -123,24 +123,40 @@ PAPER_F_SWITCH_REYNOLDS = 500.0
 #: The paper variant's reading of the printed capillary term "2 pi cos(theta)/h" (without sigma,
 #: dimensionally meaningless): ``PAPER_CAPILLARY_FACTOR * sigma cos(theta) / h``.
 PAPER_CAPILLARY_FACTOR = 2.0 * math.pi
+# The switches as logs: the speed halves form log Re = log(Re per rad/s) + log|slip| (one log of the slip,
+# shared with the other powers of it) and compare it with these.
+_LOG_F_SWITCH_REYNOLDS = math.log(F_SWITCH_REYNOLDS)
+_LOG_PAPER_F_SWITCH_REYNOLDS = math.log(PAPER_F_SWITCH_REYNOLDS)
 
 
 @numba.njit(cache=True)
-def _yuan_flow_coefficients_kernel(reynolds, variant):
-    """Yuan's centrifugal coefficient f (eq 12) and flow coefficient G_r (eq 13) at ``reynolds``."""
+def _yuan_flow_coefficients_from_log(log_reynolds, variant):
+    """Yuan's f (eq 12) and G_r (eq 13) at ``Re = exp(log_reynolds)`` (``-inf``: Re = 0)."""
     paper = variant == PAPER
     # Re^-0.367 and Re^0.95 from one log (exp and log cost less than pow: drag.powers)
-    log_reynolds = math.log(reynolds) if reynolds > 0.0 else 0.0
-    if reynolds >= (PAPER_F_SWITCH_REYNOLDS if paper else F_SWITCH_REYNOLDS):
+    if log_reynolds >= (_LOG_PAPER_F_SWITCH_REYNOLDS if paper else _LOG_F_SWITCH_REYNOLDS):
         f = 0.885 * math.exp(-0.367 * log_reynolds)
     else:
         f = 0.09
-    re_095 = math.exp(0.95 * log_reynolds) if reynolds > 0.0 else 0.0
+    re_095 = math.exp(0.95 * log_reynolds)  # (exactly 0 at Re = 0)
     if paper:
         g_r = (1.0 + 0.00069 * re_095) / 12.0
     else:
         g_r = 1.0 / (12.0 * (1.0 + 0.00069 * re_095))
     return f, g_r
+
+
+@numba.njit(cache=True)
+def _yuan_flow_coefficients_kernel(reynolds, variant):
+    """Yuan's centrifugal coefficient f (eq 12) and flow coefficient G_r (eq 13) at ``reynolds``."""
+    return _yuan_flow_coefficients_from_log(math.log(reynolds) if reynolds > 0.0 else -math.inf, variant)
+
+
+@numba.njit(cache=True, inline="always")
+def _slip_log(slip_speed):
+    """``log|slip_speed|`` [-], ``-inf`` at zero slip (no log of 0, whose flag numpy would report from a ufunc)."""
+    w = abs(slip_speed)
+    return math.log(w) if w > 0.0 else -math.inf
 
 
 # Each kernel is split in two: ``_<name>_case`` folds everything that does not depend on the slip
@@ -152,21 +168,24 @@ def _yuan_flow_coefficients_kernel(reynolds, variant):
 @numba.njit(cache=True)
 def _clutch_effective_radius_yuan_case(inner_radius, outer_radius, clearance, flow_rate, density, dynamic_viscosity,
                                        surface_tension, contact_angle, variant):
-    """Slip-independent coefficients of eq 14: ``(r_i, r_o, Re_i per rad/s, rho/2, B g_r, C_s, variant)``."""
+    """Slip-independent coefficients of eq 14: ``(r_i, r_o, log(Re_i per rad/s), rho/2, B g_r, C_s, variant)``."""
     ri = inner_radius
     ro = outer_radius
     h = clearance
     r_m = 0.5 * (ri + ro)
     b_scale = dynamic_viscosity * flow_rate / (2.0 * math.pi * r_m * h * h * h)
     c = (PAPER_CAPILLARY_FACTOR if variant == PAPER else 2.0) * surface_tension * math.cos(contact_angle) / h
-    return ri, ro, density * ri * h / dynamic_viscosity, 0.5 * density, b_scale, c, variant
+    return ri, ro, math.log(density * ri * h / dynamic_viscosity), 0.5 * density, b_scale, c, variant
 
 
 @numba.njit(cache=True)
-def _clutch_effective_radius_yuan_speed(slip_speed, ri, ro, reynolds_scale, half_density, b_scale, c, variant):
-    """r_eff [m] at ``slip_speed`` from :func:`_clutch_effective_radius_yuan_case`'s coefficients."""
+def _clutch_effective_radius_yuan_speed(slip_speed, log_slip, ri, ro, log_scale, half_density, b_scale, c, variant):
+    """r_eff [m] at ``slip_speed`` from :func:`_clutch_effective_radius_yuan_case`'s coefficients.
+
+    ``log_slip`` is :func:`_slip_log` of ``slip_speed``, which the caller shares with its other powers of the slip.
+    """
     w = abs(slip_speed)
-    f, g_r = _yuan_flow_coefficients_kernel(reynolds_scale * w, variant)
+    f, g_r = _yuan_flow_coefficients_from_log(log_scale + log_slip, variant)
     a = half_density * w * w * (f + 0.25)
     b = b_scale / g_r
     f_outer = a * (ro * ro - ri * ri) - b * (ro - ri) - c
@@ -192,7 +211,8 @@ def _clutch_effective_radius_yuan_kernel(slip_speed, inner_radius, outer_radius,
     ri, ro, scale, half_density, b_scale, c, code = _clutch_effective_radius_yuan_case(
         inner_radius, outer_radius, clearance, flow_rate, density, dynamic_viscosity, surface_tension, contact_angle,
         variant)
-    return _clutch_effective_radius_yuan_speed(slip_speed, ri, ro, scale, half_density, b_scale, c, code)
+    return _clutch_effective_radius_yuan_speed(slip_speed, _slip_log(slip_speed), ri, ro, scale, half_density, b_scale, c,
+                                               code)
 
 
 #: Number of coefficients of every ``_clutch_*_case`` tuple that feeds :func:`_clutch_pack_drag_speed`.
@@ -207,20 +227,28 @@ def _clutch_drag_yuan_case(inner_radius, outer_radius, clearance, n_interfaces, 
         inner_radius, outer_radius, clearance, flow_rate, density, dynamic_viscosity, surface_tension, contact_angle,
         variant)
     prefactor = n_interfaces * 2.0 * math.pi * dynamic_viscosity / clearance
-    return (ri, ro, scale, half_density, b_scale, c, code, ri ** 4, ri ** 4.94, density * clearance / dynamic_viscosity,
-            prefactor, 0.0, 0.0, 0.0)
+    return (ri, ro, scale, half_density, b_scale, c, code, ri ** 4, ri ** 4.94,
+            math.log(density * clearance / dynamic_viscosity), prefactor, ro ** 4, ro ** 4.94, 0.0)
 
 
 @numba.njit(cache=True)
-def _clutch_drag_yuan_speed(slip_speed, ri, ro, scale, half_density, b_scale, c, variant, ri4, ri494, k_scale,
-                            prefactor):
-    """Open-pack drag of eqs 10-14 [N m] at ``slip_speed`` from :func:`_clutch_drag_yuan_case`."""
+def _clutch_drag_yuan_speed(slip_speed, ri, ro, log_scale, half_density, b_scale, c, variant, ri4, ri494, log_k_scale,
+                            prefactor, ro4, ro494):
+    """Open-pack drag of eqs 10-14 [N m] at ``slip_speed`` from :func:`_clutch_drag_yuan_case`.
+
+    Every power of the slip (Re^-0.367, Re^0.95, (rho w h / mu)^0.94) is an ``exp`` of one log of it.
+    """
     if slip_speed == 0.0:
         return 0.0
     w = abs(slip_speed)
-    re = _clutch_effective_radius_yuan_speed(slip_speed, ri, ro, scale, half_density, b_scale, c, variant)
-    laminar = (re ** 4 - ri4) / 4.0
-    turbulent = 0.0012 * positive_power(k_scale * w, 0.94) * (re ** 4.94 - ri494) / 4.94
+    log_w = math.log(w)
+    re = _clutch_effective_radius_yuan_speed(slip_speed, log_w, ri, ro, log_scale, half_density, b_scale, c, variant)
+    if re == ro:  # the film fills the gap: its powers are the case's
+        re4, re494 = ro4, ro494
+    else:
+        re4, re494 = re ** 4, re ** 4.94
+    laminar = (re4 - ri4) / 4.0
+    turbulent = 0.0012 * math.exp(0.94 * (log_k_scale + log_w)) * (re494 - ri494) / 4.94
     magnitude = prefactor * w * (laminar + turbulent)
     return magnitude if slip_speed > 0.0 else -magnitude
 
@@ -232,7 +260,8 @@ def _clutch_drag_yuan_kernel(slip_speed, inner_radius, outer_radius, clearance, 
     """Open-pack drag [N m], sign of ``slip_speed``; SI floats, no checks."""
     c = _clutch_drag_yuan_case(inner_radius, outer_radius, clearance, n_interfaces, flow_rate, density,
                                dynamic_viscosity, surface_tension, contact_angle, variant)
-    return _clutch_drag_yuan_speed(slip_speed, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10])
+    return _clutch_drag_yuan_speed(slip_speed, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11],
+                                   c[12])
 
 
 @numba.njit(cache=True)
@@ -259,19 +288,22 @@ def _pumping_speed_squared_kernel(slip_speed, drum_speed):
 
 @numba.njit(cache=True)
 def _clutch_supply_radius_squared_case(inner_radius, clearance, flow_rate, density, dynamic_viscosity):
-    """Slip-independent coefficients of r_q^2: ``(Re_i per rad/s, q mu / (2 pi h^3 rho))``."""
+    """Slip-independent coefficients of r_q^2: ``(log(Re_i per rad/s), q mu / (2 pi h^3 rho))``."""
     h = clearance
-    return (density * inner_radius * h / dynamic_viscosity,
+    return (math.log(density * inner_radius * h / dynamic_viscosity),
             flow_rate * dynamic_viscosity / (2.0 * math.pi * h * h * h * density))
 
 
 @numba.njit(cache=True)
-def _clutch_supply_radius_squared_speed(slip_speed, reynolds_scale, supply, drum_speed):
-    """r_q^2 [m^2] at ``slip_speed`` from :func:`_clutch_supply_radius_squared_case`; inf without rotation."""
+def _clutch_supply_radius_squared_speed(slip_speed, log_slip, log_scale, supply, drum_speed):
+    """r_q^2 [m^2] at ``slip_speed`` from :func:`_clutch_supply_radius_squared_case`; inf without rotation.
+
+    ``log_slip`` is :func:`_slip_log` of ``slip_speed``, which the caller shares with its other powers of the slip.
+    """
     pumping = _pumping_speed_squared_kernel(slip_speed, drum_speed)
     if pumping == 0.0:
         return math.inf
-    f, g_r = _yuan_flow_coefficients_kernel(reynolds_scale * abs(slip_speed), CORRECTED)
+    f, g_r = _yuan_flow_coefficients_from_log(log_scale + log_slip, CORRECTED)
     return supply / (g_r * pumping * (f + 0.25))
 
 
@@ -280,7 +312,7 @@ def _clutch_supply_radius_squared_kernel(slip_speed, inner_radius, clearance, fl
                                          dynamic_viscosity, drum_speed):
     """r_q^2 [m^2]: where the free centrifugal pumping of a full film equals the supply; inf without rotation."""
     scale, supply = _clutch_supply_radius_squared_case(inner_radius, clearance, flow_rate, density, dynamic_viscosity)
-    return _clutch_supply_radius_squared_speed(slip_speed, scale, supply, drum_speed)
+    return _clutch_supply_radius_squared_speed(slip_speed, _slip_log(slip_speed), scale, supply, drum_speed)
 
 
 @numba.njit(cache=True)
@@ -309,20 +341,24 @@ def _clutch_drag_flow_limited_case(inner_radius, outer_radius, clearance, n_inte
     ri = inner_radius
     ro = outer_radius
     scale, supply = _clutch_supply_radius_squared_case(ri, clearance, flow_rate, density, dynamic_viscosity)
-    return (ri, ro, scale, supply, drum_speed, dynamic_viscosity, mist_viscosity, density * clearance / dynamic_viscosity,
-            n_interfaces * 2.0 * math.pi / clearance, ri ** 4, ri ** 4.94, ro ** 4, ro ** 2.94, ro ** 4.94)
+    return (ri, ro, scale, supply, drum_speed, dynamic_viscosity, mist_viscosity,
+            math.log(density * clearance / dynamic_viscosity), n_interfaces * 2.0 * math.pi / clearance, ri ** 4, ri ** 4.94, ro ** 4, ro ** 2.94, ro ** 4.94)
 
 
 @numba.njit(cache=True)
-def _clutch_drag_flow_limited_speed(slip_speed, ri, ro, scale, supply, drum_speed, mu, mist_viscosity, k_scale,
+def _clutch_drag_flow_limited_speed(slip_speed, ri, ro, log_scale, supply, drum_speed, mu, mist_viscosity, log_k_scale,
                                     prefactor, ri4, ri494, ro4, ro294, ro494):
-    """Flow-limited drag [N m] at ``slip_speed`` from :func:`_clutch_drag_flow_limited_case`."""
+    """Flow-limited drag [N m] at ``slip_speed`` from :func:`_clutch_drag_flow_limited_case`.
+
+    Re^0.95 (and Re^-0.367) and (rho w h / mu)^0.94 are ``exp`` of one log of the slip.
+    """
     if slip_speed == 0.0:
         return 0.0
     w = abs(slip_speed)
-    rq2 = _clutch_supply_radius_squared_speed(slip_speed, scale, supply, drum_speed)
+    log_w = math.log(w)
+    rq2 = _clutch_supply_radius_squared_speed(slip_speed, log_w, log_scale, supply, drum_speed)
     s = _clamped_film_radius(rq2, ri, ro)
-    turbulence = 0.0012 * positive_power(k_scale * w, 0.94)
+    turbulence = 0.0012 * math.exp(0.94 * (log_k_scale + log_w))
     if s == ro:
         s4, s494 = ro4, ro494
     elif s == ri:
@@ -369,7 +405,7 @@ def _clutch_pack_drag_case(inner_radius, outer_radius, clearance, n_interfaces, 
 def _clutch_pack_drag_speed(slip_speed, variant, c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13):
     """Open-pack drag [N m] at ``slip_speed`` from the coefficients of :func:`_clutch_pack_drag_case`."""
     if variant == PAPER:
-        return _clutch_drag_yuan_speed(slip_speed, c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10)
+        return _clutch_drag_yuan_speed(slip_speed, c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12)
     return _clutch_drag_flow_limited_speed(slip_speed, c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13)
 
 
@@ -382,11 +418,14 @@ def _clutch_pack_regime(slip_speed, variant, c0, c1, c2, c3, c4, c5, c6, c7, c8,
     """
     w = abs(slip_speed)
     paper = variant == PAPER
-    turbulent_f = 1 if c2 * w >= (PAPER_F_SWITCH_REYNOLDS if paper else F_SWITCH_REYNOLDS) else 0
+    log_w = _slip_log(slip_speed)
+    # c2 is log(Re per rad/s) in both variants; the test is the speed halves' (_yuan_flow_coefficients_from_log)
+    switch = _LOG_PAPER_F_SWITCH_REYNOLDS if paper else _LOG_F_SWITCH_REYNOLDS
+    turbulent_f = 1 if c2 + log_w >= switch else 0
     if paper:
-        radius = _clutch_effective_radius_yuan_speed(slip_speed, c0, c1, c2, c3, c4, c5, c6)
+        radius = _clutch_effective_radius_yuan_speed(slip_speed, log_w, c0, c1, c2, c3, c4, c5, c6)
     else:
-        radius = _clamped_film_radius(_clutch_supply_radius_squared_speed(slip_speed, c2, c3, c4), c0, c1)
+        radius = _clamped_film_radius(_clutch_supply_radius_squared_speed(slip_speed, log_w, c2, c3, c4), c0, c1)
     film = 0 if radius >= c1 else (2 if radius <= c0 else 1)
     return 3 * film + turbulent_f
 
