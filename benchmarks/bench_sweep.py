@@ -4,10 +4,12 @@ Prints the rate of summary-only engagements of the reference transmission throug
 runner with 1 and 2 worker processes, the rate of a loop of ``simulate_shift(..., record=False)``
 with the reference (scipy) and the compiled engine over the same samples, their ratios, the share
 of the time spent inside the engine, and the peak resident memory of this process and of its
-worker processes.
+worker processes. First it prints the CPU per run of a grid study (4 shifts x 3 temperatures x 1
+output speed x 200 force and alignment samples) with ``drag_surrogate = "off"`` and ``"auto"``.
 
     python benchmarks/bench_sweep.py                 # 4,000 runs per sweep
     python benchmarks/bench_sweep.py --runs 1000000  # the 10^6-run memory check
+    python benchmarks/bench_sweep.py --grid-only      # a grid study with and without the drag surrogate
 
 The study is the bundled example (every adjacent shift, -20...60 °C, scattered force, cone
 friction and alignment) resized to ``--runs``; ``--warm`` restricts it to 20...60 °C, where no
@@ -63,23 +65,77 @@ def _engine_share(study) -> tuple[float, float]:
     from dctsync.sweep import batch, runner
 
     inside = 0.0
-    original = batch.run_group
+    originals = {name: getattr(batch, name) for name in ("_free_wheels", "_simulate_rows")}
 
-    def timed(*args):
-        nonlocal inside
-        t = time.perf_counter()
-        result = original(*args)
-        inside += time.perf_counter() - t
-        return result
+    def timed(original):
+        def call(*args):
+            nonlocal inside
+            t = time.perf_counter()
+            result = original(*args)
+            inside += time.perf_counter() - t
+            return result
+        return call
 
-    batch.run_group = timed
+    for name, original in originals.items():
+        setattr(batch, name, timed(original))
     try:
         start = time.perf_counter()
         runner.compute_chunk(runner.Job(study, study.load_transmission()), 0)
         total = time.perf_counter() - start
     finally:
-        batch.run_group = original
+        for name, original in originals.items():
+            setattr(batch, name, original)
     return inside, total
+
+
+def grid_study(temperatures=(0.0, 20.0, 40.0), samples=200, drag_surrogate="auto", chunk_size=1000):
+    """A grid study: 4 shifts x the temperatures x one output speed x ``samples`` force and alignment draws."""
+    from dctsync.sweep import Study
+
+    return Study.from_dict({"shifts": ["4-3", "3-2", "2-1", "3-4"], "chunk_size": chunk_size,
+                            "design": {"grid": True, "samples": samples, "seed": 1, "drag_surrogate": drag_surrogate},
+                            "factors": {"temperature_c": {"values": list(temperatures)},
+                                        "output_speed_rpm": {"values": [1500.0]},
+                                        "sleeve_force_n": {"low": 300.0, "high": 500.0},
+                                        "dog_alignment": {"distribution": "uniform01"}}})
+
+
+def grid_cpu_per_run(study, rounds: int) -> tuple[float, object]:
+    """Best over ``rounds`` of the CPU time per run of every chunk of ``study`` in this process [s], and the table."""
+    import pandas as pd
+
+    from dctsync.sweep import runner
+
+    job = runner.Job(study, study.load_transmission())
+    best, frames = math.inf, None
+    for _ in range(rounds):
+        start = time.process_time()
+        frames = [runner.compute_chunk(job, index) for index in range(study.n_chunks)]
+        best = min(best, (time.process_time() - start) / study.n_runs)
+    return best, pd.concat(frames, ignore_index=True)
+
+
+def grid_figure(rounds: int) -> None:
+    """CPU per run of a grid study with drag_surrogate "off" and "auto", and the largest metric difference."""
+    from dctsync.sweep.study import METRIC_NAMES
+
+    cpu, tables = {}, {}
+    for mode in ("off", "auto"):
+        cpu[mode], tables[mode] = grid_cpu_per_run(grid_study(drag_surrogate=mode), rounds)
+    off, auto = tables["off"], tables["auto"]
+    worst = 0.0
+    for name in METRIC_NAMES:
+        if name in off:
+            a, b = auto[name].to_numpy(dtype=float), off[name].to_numpy(dtype=float)
+            ok = ~np.isnan(b)
+            worst = max(worst, float(np.max(np.abs(a[ok] - b[ok]) / np.maximum(np.abs(b[ok]), 1e-2), initial=0.0)))
+    study = grid_study()
+    print(f"grid study ({study.n_runs:,} runs: 4 shifts x 3 temperatures x 1 speed x 200 force/alignment samples, "
+          f"chunk_size {study.chunk_size}), CPU per run in this process, best of {rounds}:")
+    print(f"  drag_surrogate = \"off\":  {cpu['off'] * 1e6:7.1f} µs")
+    print(f"  drag_surrogate = \"auto\": {cpu['auto'] * 1e6:7.1f} µs  ({cpu['off'] / cpu['auto']:.2f}x; "
+          f"bound <= {auto['drag_surrogate_bound_nm'].max():.1e} N m; outcomes identical: "
+          f"{auto['outcome'].tolist() == off['outcome'].tolist()}; worst metric difference {worst:.1e} relative, of max(|x|, 1e-2))")
 
 
 def main(argv=None):
@@ -89,11 +145,17 @@ def main(argv=None):
     parser.add_argument("--chunk-size", type=int, default=500)
     parser.add_argument("--warm", action="store_true", help="20...60 °C only (no timeouts)")
     parser.add_argument("--workers", type=int, nargs="*", default=[1, 2])
+    parser.add_argument("--grid-only", action="store_true",
+                        help="only the grid study's CPU per run with and without the drag surrogate")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of the grid figure (the best is kept)")
     args = parser.parse_args(argv)
 
     from dctsync.sweep import load_results, run, runner
 
     runner.warm()
+    grid_figure(args.rounds)
+    if args.grid_only:
+        return
     study = _study(args.runs, args.warm, args.chunk_size)
     print(f"study: {study.n_runs:,} runs ({len(study.shift_list())} shifts, "
           f"{'20...60' if args.warm else '-20...60'} °C), chunk_size {study.chunk_size}, rtol {study.rtol:g}")

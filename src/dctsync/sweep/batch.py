@@ -13,9 +13,12 @@ the dog-tooth alignment. For a group
    array of output speeds (:func:`group_kinematics`, :func:`group_tables`);
 2. ``P`` is built once and its per-sample entries are recomputed (:func:`parameter_matrix`), with
    the same arithmetic as :func:`dctsync.shift.shift_parameters`;
-3. one numba loop (:func:`run_group`) solves each sample's free-wheeling speed (the search of
-   :func:`dctsync.reflection.solve_free_wheel`) and runs
-   :func:`dctsync.engine.compiled.simulate` without a trace;
+3. the samples whose drag inputs are the same bits form one *drag case* (:func:`drag_cases`: a
+   grid study repeats its cases); one numba loop solves each case's free-wheeling speed (the
+   search of :func:`dctsync.reflection.solve_free_wheel`), another runs
+   :func:`dctsync.engine.compiled.simulate` for each sample without a trace (:func:`run_group`),
+   on the case's exact drag table or, when the study's cases repeat enough for it to pay, on its
+   Chebyshev surrogate (:func:`simulate_cases`, :mod:`dctsync.surrogate`);
 4. the metrics of :class:`dctsync.shift.ShiftResult` are computed for the whole group by the same
    function :func:`dctsync.shift.simulate_shift` uses (:func:`dctsync.shift.metrics_table`).
 """
@@ -51,6 +54,7 @@ except ImportError:  # pragma: no cover - older reflection: Brent on the whole b
             return locked, 0.0, 3
         return free_wheel_root(low, high, kind, dk, dc, params, on_idler, target_cone, scratch)
 from dctsync.shift import shift_parameters
+from dctsync.surrogate import surrogate_bound, surrogate_model
 from dctsync.transmission import Transmission
 
 #: Fluid properties a drag element table reads, in the order of :func:`fluid_properties` columns.
@@ -345,58 +349,187 @@ def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, h
     ``locked`` (the search's start) and ``low``, ``high`` (its bracket) [rad/s] are scalars or one
     per row. Returns ``(status, initial_speed, outcome, C, y)``: ``status`` a FREE_WHEEL_* code
     (the engagement runs only when it is 0), the engine's outcome code, context and final state.
+    Rows with the same drag case (:func:`drag_cases`) share one free-wheel search.
     """
-    n = P.shape[0]
-    dc_all = np.ascontiguousarray(np.broadcast_to(np.asarray(dc, dtype=float), (n, kind.shape[0])))
-    per_row = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
-    return _run_rows(P, params_all, kind, dk, dc_all, on_idler, target_cone, *per_row, float(rtol))
+    cases = drag_cases(params_all, dc, locked, low, high, kind.shape[0])
+    free_wheels = _free_wheels(cases.tables, kind, dk, cases.dc, on_idler, target_cone, cases.locked, cases.low,
+                               cases.high)
+    return _run_cases(np.ascontiguousarray(P), cases, free_wheels, kind, dk, on_idler, target_cone, float(rtol), {})
 
 
-@numba.njit(cache=True)
-def _run_rows(P, params_all, kind, dk, dc_all, on_idler, target_cone, locked, low, high, rtol):
+@dataclasses.dataclass(frozen=True)
+class DragCases:
+    """The distinct drag cases of a group's rows: bit-identical tables, offsets and free-wheel brackets.
+
+    Row ``i`` of the group has case ``which[i]``; case ``j`` is row ``first[j]``'s.
+    """
+
+    which: np.ndarray  # (n,) int64
+    first: np.ndarray  # (cases,) int64
+    tables: np.ndarray  # (cases, rows, TABLE_COLUMNS)
+    dc: np.ndarray  # (cases, elements)
+    locked: np.ndarray  # (cases,) [rad/s]
+    low: np.ndarray
+    high: np.ndarray
+
+
+def drag_cases(params_all, dc, locked, low, high, n_elements: int) -> DragCases:
+    """Group rows whose drag inputs (table, element offsets, free-wheel start and bracket) are the same bits.
+
+    Such rows have the same free-wheeling speed and, in a grid study, share a drag surrogate
+    (:func:`simulate_cases`); the engine parameters ``P`` may differ.
+    """
+    n = params_all.shape[0]
+    columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,)))[:, None] for v in (locked, low, high)]
+    dc_all = np.broadcast_to(np.asarray(dc, dtype=float), (n, n_elements))
+    key = np.ascontiguousarray(np.concatenate([params_all.reshape(n, -1), dc_all, *columns], axis=1))
+    rows = key.view(np.dtype((np.void, key.shape[1] * key.itemsize))).ravel()
+    _, first, which = np.unique(rows, return_index=True, return_inverse=True)
+    return DragCases(which=which.reshape(-1).astype(np.int64), first=first.astype(np.int64),
+                     tables=np.ascontiguousarray(params_all[first]), dc=np.ascontiguousarray(dc_all[first]),
+                     locked=columns[0][first, 0], low=columns[1][first, 0], high=columns[2][first, 0])
+
+
+def _run_cases(P, cases: DragCases, free_wheels, kind, dk, on_idler, target_cone, rtol: float, engine_tables: dict):
+    """Run every row from its case's free-wheeling speed (:func:`_free_wheels`); case ``j`` in ``engine_tables`` on that table."""
+    status_of, speed_of = free_wheels
     n = P.shape[0]
-    n_elements = kind.shape[0]
-    status = np.zeros(n, dtype=np.int64)
-    initial = np.full(n, np.nan)
+    status, initial = status_of[cases.which], speed_of[cases.which]
     outcome = np.zeros(n, dtype=np.int64)
     contexts = np.full((n, hybrid.N_CONTEXT), np.nan)
     finals = np.full((n, hybrid.N_STATE), np.nan)
-    scratch = np.empty(n_elements)
-    for i in range(n):
-        params = params_all[i]
-        dc = dc_all[i]
-        speed, residual, code = _free_wheel(locked[i], low[i], high[i], kind, dk, dc, params, on_idler, target_cone,
-                                            scratch)
+    exact = ~np.isin(cases.which, list(engine_tables))
+    runs = [(np.flatnonzero(exact), cases.tables, cases.dc, cases.which)]
+    for j, table in engine_tables.items():  # a surrogate table is longer than the exact ones: its own call
+        runs.append((np.flatnonzero(cases.which == j), table[None], cases.dc[j:j + 1], np.zeros(n, dtype=np.int64)))
+    for rows, tables, dc_rows, which in runs:
+        rows = rows[status[rows] == FREE_WHEEL_OK]
+        if rows.size:
+            outcome[rows], contexts[rows], finals[rows] = _simulate_rows(
+                np.ascontiguousarray(P[rows]), initial[rows], which[rows], tables, kind, dk, dc_rows, on_idler,
+                target_cone, rtol)
+    return status, initial, outcome, contexts, finals
+
+
+@numba.njit(cache=True)
+def _free_wheels(tables, kind, dk, dc_rows, on_idler, target_cone, locked, low, high):
+    """Status (FREE_WHEEL_*) and free-wheeling speed [rad/s] of each drag case."""
+    cases = tables.shape[0]
+    status = np.zeros(cases, dtype=np.int64)
+    speeds = np.full(cases, np.nan)
+    scratch = np.empty(kind.shape[0])
+    for j in range(cases):
+        speed, residual, code = _free_wheel(locked[j], low[j], high[j], kind, dk, dc_rows[j], tables[j], on_idler,
+                                            target_cone, scratch)
         if code == 0 and abs(residual) > 1e-9:
             code = FREE_WHEEL_JUMP
-        status[i] = code
-        if code != 0:
-            continue
-        initial[i] = speed
+        status[j] = code
+        if code == 0:
+            speeds[j] = speed
+    return status, speeds
+
+
+@numba.njit(cache=True)
+def _simulate_rows(P, initial, which, tables, kind, dk, dc_rows, on_idler, target_cone, rtol):
+    """Run row ``i`` of ``P`` from ``initial[i]`` on drag table ``tables[which[i]]`` (no trace)."""
+    n = P.shape[0]
+    outcome = np.zeros(n, dtype=np.int64)
+    contexts = np.full((n, hybrid.N_CONTEXT), np.nan)
+    finals = np.full((n, hybrid.N_STATE), np.nan)
+    for i in range(n):
+        j = which[i]
+        speed = initial[i]
         sleeve = P[i, hybrid.P_SLEEVE_SPEED]
         atol = hybrid.absolute_tolerances(sleeve, 0.5 * P[i, hybrid.P_INERTIA] * (speed - sleeve) ** 2)
-        result = compiled.simulate(speed, P[i], (kind, dk, dc, params, on_idler, target_cone), rtol, atol, False, 1)
+        result = compiled.simulate(speed, P[i], (kind, dk, dc_rows[j], tables[j], on_idler, target_cone), rtol, atol,
+                                   False, 1)
         outcome[i] = result[0]
         contexts[i] = result[1]
         finals[i] = result[2]
-    return status, initial, outcome, contexts, finals
+    return outcome, contexts, finals
 
 
 def simulate_group(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
                    kinematics: GroupKinematics | None = None):
-    """Run one group; ``(status, initial_speed, outcome, C, y)`` as :func:`run_group`.
+    """Run one group on the exact drag; ``(status, initial_speed, outcome, C, y)`` as :func:`run_group`.
 
     Without ``kinematics`` every sample runs at ``model``'s output speed; with it (:func:`group_kinematics`)
     each at its own.
     """
+    run = simulate_cases(transmission, model, P, temperature_c, rtol, kinematics, surrogate=False)
+    return run.status, run.initial_speed, run.outcome, run.C, run.y
+
+
+@dataclasses.dataclass(frozen=True)
+class GroupRun:
+    """What :func:`simulate_cases` returns: :func:`run_group`'s arrays, one row per sample, and the surrogates."""
+
+    status: np.ndarray
+    initial_speed: np.ndarray  # [rad/s]
+    outcome: np.ndarray
+    C: np.ndarray
+    y: np.ndarray
+    #: Stated error bound of the drag surrogate each sample's engine ran on [N m]; NaN where it ran on the exact drag.
+    drag_surrogate_bound_nm: np.ndarray
+    #: Surrogates built for this group (one per drag case that got one).
+    surrogates_built: int
+
+
+def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
+                   kinematics: GroupKinematics | None = None, surrogate: bool = False) -> GroupRun:
+    """Run one group (as :func:`simulate_group`); with ``surrogate``, on the drag surrogate of each case.
+
+    The samples are grouped by drag case (:func:`drag_cases`): each case's free-wheeling speed is
+    solved once, on its exact table, and with ``surrogate`` one Chebyshev surrogate is built per
+    case (:func:`dctsync.surrogate.surrogate_model`), on which all its samples' engagements run as
+    ``simulate_shift(..., record=False, surrogate=True)`` runs them. Whether a study's cases repeat
+    enough for that to pay is the caller's decision (:func:`dctsync.sweep.runner.uses_drag_surrogate`).
+    A case whose terms the surrogate does not cover (it raises ``ValueError``) runs on the exact
+    drag; its bound is NaN like every exact run's.
+    """
+    n = P.shape[0]
     if kinematics is None:
         low, high = model.equilibrium_bracket() if model.kind.size else (0.0, 0.0)
-        params = drag_tables(transmission, model, temperature_c)
-        return run_group(np.ascontiguousarray(P), params, model.kind, model.dk, model.dc, model.on_idler,
-                         model.target_cone, float(model.locked_speed), float(low), float(high), float(rtol))
-    params = group_tables(transmission, model, temperature_c, kinematics)
-    return run_group(np.ascontiguousarray(P), params, model.kind, model.dk, kinematics.dc, model.on_idler,
-                     model.target_cone, kinematics.locked, kinematics.low, kinematics.high, float(rtol))
+        tables = drag_tables(transmission, model, temperature_c)
+        dc, locked, speeds, engines = model.dc, float(model.locked_speed), model.sleeve_speed, model.engine_speed
+    else:
+        tables = group_tables(transmission, model, temperature_c, kinematics)
+        dc, locked, low, high = kinematics.dc, kinematics.locked, kinematics.low, kinematics.high
+        speeds, engines = kinematics.sleeve, kinematics.engine
+    cases = drag_cases(tables, dc, locked, low, high, model.kind.shape[0])
+    free_wheels = _free_wheels(cases.tables, model.kind, model.dk, cases.dc, model.on_idler, model.target_cone,
+                               cases.locked, cases.low, cases.high)
+    engine_tables, bounds = {}, {}
+    if surrogate and model.kind.size:
+        temperature, speeds, engines = (np.broadcast_to(np.asarray(v, dtype=float), (n,))
+                                        for v in (temperature_c, speeds, engines))
+        for j in np.flatnonzero(free_wheels[0] == FREE_WHEEL_OK):  # a case without a free-wheeling speed does not run
+            row = cases.first[j]
+            case = case_model(model, cases.tables[j], cases.dc[j], float(temperature[row]), float(speeds[row]),
+                              float(engines[row]), float(cases.locked[j]))
+            try:
+                approximate = surrogate_model(case)
+            except ValueError:  # terms the surrogate does not cover: this case stays exact
+                continue
+            engine_tables[j], bounds[j] = approximate.table, surrogate_bound(approximate)
+    status, initial, outcome, C, y = _run_cases(np.ascontiguousarray(P), cases, free_wheels, model.kind, model.dk,
+                                                model.on_idler, model.target_cone, float(rtol), engine_tables)
+    bound_of = np.full(cases.first.size, np.nan)
+    bound_of[list(bounds)] = list(bounds.values())
+    return GroupRun(status, initial, outcome, C, y, bound_of[cases.which], len(engine_tables))
+
+
+def case_model(model: ShiftDragModel, table: np.ndarray, dc: np.ndarray, temperature_c: float, sleeve_speed: float,
+               engine_speed: float, locked_speed: float) -> ShiftDragModel:
+    """The drag model of one case of ``model``'s group, its element rows taken from the case's drag table.
+
+    ``table`` is a row of :func:`group_tables` (or :func:`drag_tables`): its first rows are the
+    element table, padded to the table's width; the model folds its own table from them again.
+    """
+    n, columns = model.params.shape
+    return dataclasses.replace(model, params=np.array(table[:n, :columns]), dc=np.array(dc),
+                               temperature_c=temperature_c, sleeve_speed=sleeve_speed, engine_speed=engine_speed,
+                               locked_speed=locked_speed)
 
 
 def phase_flags(C: np.ndarray) -> dict[str, np.ndarray]:

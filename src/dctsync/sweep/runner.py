@@ -27,7 +27,8 @@ from dctsync.reflection import RPM, NoEquilibriumError, build_drag_model, solve_
 from dctsync.shift import metrics_table
 from dctsync.sweep import batch, store
 from dctsync.sweep.store import chunk_files, chunk_path, load_results, read_chunk, write_chunk  # noqa: F401
-from dctsync.sweep.study import Study, StudyError, load_study
+from dctsync.surrogate import should_use_surrogate
+from dctsync.sweep.study import OPERATING_POINTS, SCALAR_FACTORS, Study, StudyError, load_study
 from dctsync.thermal import thermal_metrics
 from dctsync.transmission import Transmission, TransmissionError
 from dctsync.validity import extrapolated
@@ -99,7 +100,47 @@ def columns_of(study: Study) -> list[str]:
                *study.transmission_fields]
     metrics = [m for m in study.kept_metrics() if m not in factors]  # sleeve_force_n is both
     return ["sample", "shift", *factors, "outcome", "reason", "error", "extrapolated", "thermal_limit_exceeded",
-            "thermal_limit", "direct_pass", "apex_crossings", *metrics]
+            "thermal_limit", "direct_pass", "apex_crossings", *metrics, "drag_surrogate_bound_nm"]
+
+
+#: Factors that shape a sample's drag table, besides the transmission fields that rebuild the transmission.
+DRAG_FACTORS = ("temperature_c", *OPERATING_POINTS)
+
+
+def runs_per_drag_case(study: Study) -> int:
+    """Runs that one drag case (shift, temperature, operating point, transmission variant) holds in a row of samples.
+
+    The design fixes it: the factors that shape the drag table are :data:`DRAG_FACTORS` and the
+    transmission fields outside :func:`dctsync.sweep.batch.fast_field` (which rebuild the
+    transmission; some, like a synchroniser's geometry, may leave the drag as it is: counted all the
+    same). One drawn from a range or a distribution gives every run its own case (1). Otherwise a
+    case holds the samples of a grid cell times the lengths of the grid factors that vary faster
+    (listed after the last grid factor of the drag), shared among the combinations of the drag's
+    listed values that are drawn (``grid = false`` or a Sobol' design): the expected count.
+    """
+    drag = [name for name in study.factors
+            if name in DRAG_FACTORS or (name not in SCALAR_FACTORS and batch.fast_field(name) is None)]
+    if any(study.factors[name].kind != "values" for name in drag):
+        return 1
+    grid = study.grid_factors
+    block = study.samples_per_cell
+    for name in grid[max((grid.index(name) + 1 for name in drag if name in grid), default=0):]:
+        block *= len(study.factors[name].values)
+    drawn = math.prod(len(set(study.factors[name].values)) for name in drag if name not in grid)
+    return max(1, block // drawn)
+
+
+def uses_drag_surrogate(study: Study) -> bool:
+    """Whether the study's engines run on the drag surrogate of each case (``design.drag_surrogate``).
+
+    ``"auto"`` applies the rent-or-buy rule of :func:`dctsync.shift.simulate_shift`
+    (:func:`dctsync.surrogate.should_use_surrogate`) to :func:`runs_per_drag_case`, known before
+    anything runs: a build costs about :data:`dctsync.surrogate.BREAK_EVEN_USES` exact runs. The
+    choice depends on the study alone, so the table stays the same whatever the chunks and workers.
+    """
+    if study.design.drag_surrogate != "auto":
+        return study.design.drag_surrogate == "on"
+    return should_use_surrogate(runs_per_drag_case(study))
 
 
 def _operating_columns(study: Study) -> list[str]:
@@ -198,6 +239,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     apex = np.zeros(n, dtype=np.int64)
     thermal_exceeded = np.zeros(n, dtype=bool)  # a thermal limit of the cone material (dctsync.thermal)
     thermal_limit = np.full(n, "", dtype=object)
+    bound = np.full(n, np.nan)  # the drag surrogate's stated error [N m]; NaN: the exact drag
+    surrogate = uses_drag_surrogate(study)
 
     # Transmission variants: one per distinct tuple of the slow fields' values.
     variants: dict[tuple, Transmission | str] = {(): base}
@@ -237,7 +280,9 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         model = build_drag_model(transmission, target, engaged, float(sleeve_speed[0]), float(temperatures[0]))
         kinematics = batch.group_kinematics(transmission, model, sleeve_speed)
         P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides)
-        status, initial, code, C, y = batch.simulate_group(transmission, model, P, temperatures, study.rtol, kinematics)
+        group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate)
+        status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
+        bound[rows] = group.drag_surrogate_bound_nm
         ran = status == batch.FREE_WHEEL_OK
         for j in np.flatnonzero(~ran):
             messages[rows[j]] = _free_wheel_message(transmission, target, engaged, float(sleeve_speed[j]),
@@ -273,6 +318,7 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
                   "direct_pass": direct_pass,
                   "apex_crossings": apex})
     table.update(out)
+    table["drag_surrogate_bound_nm"] = bound
     frame = pd.DataFrame(table)
     for name in ("shift", "outcome", "reason", "error", "thermal_limit"):
         frame[name] = frame[name].astype(str)

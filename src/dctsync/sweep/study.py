@@ -181,6 +181,9 @@ class Design(_Section):
     grid: bool = Field(default=True, description="Cross the factors given as values lists full-factorially (true) or draw from them (false).")
     samples: int = Field(default=1, ge=1, le=100_000_000, description="Samples per cell (shift and grid combination) [-].")
     seed: int = Field(default=0, ge=0, description="Seed of the random stream and of the Sobol' design's scrambling [-].")
+    drag_surrogate: Literal["auto", "off", "on"] = Field(
+        default="auto", description="The engine's drag from a Chebyshev surrogate of each drag case (docs/sweeps.md, "
+        "Drag surrogate): auto where the design repeats a case often enough for its build to pay, off never, on always.")
 
 
 #: Largest base sample count of a Saltelli design (a cell then holds up to N (2D + 2) runs).
@@ -361,6 +364,8 @@ class Study(_Section):
         """SHA-256 of the study and of the transmission it resolves to: what a resume must match."""
         payload = {"study": self.to_dict(), "transmission": self.load_transmission().to_dict()}
         payload["study"].pop("transmission", None)
+        if self.design.drag_surrogate == "auto":  # the default: as before the option, so older folders resume
+            del payload["study"]["design"]["drag_surrogate"]
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
     # -- samples
