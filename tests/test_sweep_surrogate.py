@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from dctsync.cli import main
+from dctsync.reflection import RPM, build_drag_model
 from dctsync.shift import simulate_shift
 from dctsync.surrogate import BREAK_EVEN_USES
 from dctsync.sweep import Study, batch, load_results, run, runner, store
@@ -75,6 +76,21 @@ def test_a_grid_study_runs_on_the_surrogate_within_its_bound_of_the_exact_sweep(
         assert np.array_equal(np.isnan(a), np.isnan(b)), name
         ok = ~np.isnan(b)
         assert np.all(np.abs(a[ok] - b[ok]) <= relative * np.abs(b[ok]) + FLOOR), name
+
+
+def test_the_samples_of_a_drag_case_hold_the_same_drag_inputs(reference):
+    # drag_cases groups by temperature and output speed: every row's table, offsets and bracket are its case's bits
+    model = build_drag_model(reference, 3, 4, 1500.0 * RPM, 20.0)
+    temperatures = np.repeat([20.0, 35.0, 50.0], 4)
+    speeds = np.tile([1200.0, 1500.0], 6) * RPM
+    kinematics = batch.group_kinematics(reference, model, speeds)
+    tables = batch.group_tables(reference, model, temperatures, kinematics)
+    cases = batch.drag_cases(tables, kinematics.dc, kinematics.locked, kinematics.low, kinematics.high,
+                             np.column_stack([temperatures, speeds]))
+    assert cases.first.size == 6
+    for rows, case in ((tables, cases.tables), (kinematics.dc, cases.dc), (kinematics.low, cases.low),
+                       (kinematics.high, cases.high), (kinematics.locked, cases.locked)):
+        assert np.asarray(rows).tobytes() == np.asarray(case)[cases.which].tobytes()
 
 
 def test_a_sweep_run_equals_simulate_shift_on_the_surrogate(reference):

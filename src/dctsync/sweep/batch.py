@@ -349,9 +349,8 @@ def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, h
     ``locked`` (the search's start) and ``low``, ``high`` (its bracket) [rad/s] are scalars or one
     per row. Returns ``(status, initial_speed, outcome, C, y)``: ``status`` a FREE_WHEEL_* code
     (the engagement runs only when it is 0), the engine's outcome code, context and final state.
-    Rows with the same drag case (:func:`drag_cases`) share one free-wheel search.
     """
-    cases = drag_cases(params_all, dc, locked, low, high, kind.shape[0])
+    cases = drag_cases(params_all, dc, locked, low, high)
     free_wheels = _free_wheels(cases.tables, kind, dk, cases.dc, on_idler, target_cone, cases.locked, cases.low,
                                cases.high)
     return _run_cases(np.ascontiguousarray(P), cases, free_wheels, kind, dk, on_idler, target_cone, float(rtol), {})
@@ -359,7 +358,7 @@ def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, h
 
 @dataclasses.dataclass(frozen=True)
 class DragCases:
-    """The distinct drag cases of a group's rows: bit-identical tables, offsets and free-wheel brackets.
+    """The drag cases of a group's rows: each one drag table, element offsets and free-wheel start and bracket.
 
     Row ``i`` of the group has case ``which[i]``; case ``j`` is row ``first[j]``'s.
     """
@@ -373,21 +372,28 @@ class DragCases:
     high: np.ndarray
 
 
-def drag_cases(params_all, dc, locked, low, high, n_elements: int) -> DragCases:
-    """Group rows whose drag inputs (table, element offsets, free-wheel start and bracket) are the same bits.
+def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
+    """The drag cases of a group's rows (drag table, element offsets, free-wheel start and bracket).
 
-    Such rows have the same free-wheeling speed and, in a grid study, share a drag surrogate
-    (:func:`simulate_cases`); the engine parameters ``P`` may differ.
+    ``inputs`` is ``(n, k)``: the values each row's drag inputs are computed from, elementwise (a
+    sweep's temperature and output speed, :func:`group_tables` and :func:`group_kinematics`), so
+    that rows with equal inputs hold the same bits and form one case; without it every row is its
+    own case. The rows of a case have the same free-wheeling speed and, in a grid study, share a
+    drag surrogate (:func:`simulate_cases`); their engine parameters ``P`` may differ.
     """
-    n = params_all.shape[0]
-    columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,)))[:, None] for v in (locked, low, high)]
-    dc_all = np.broadcast_to(np.asarray(dc, dtype=float), (n, n_elements))
-    key = np.ascontiguousarray(np.concatenate([params_all.reshape(n, -1), dc_all, *columns], axis=1))
-    rows = key.view(np.dtype((np.void, key.shape[1] * key.itemsize))).ravel()
-    _, first, which = np.unique(rows, return_index=True, return_inverse=True)
+    n = tables.shape[0]
+    columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
+    dc = np.asarray(dc, dtype=float)
+    dc_all = np.broadcast_to(dc, (n, dc.shape[-1]))
+    if inputs is None:
+        every = np.arange(n, dtype=np.int64)
+        return DragCases(which=every, first=every, tables=np.ascontiguousarray(tables),
+                         dc=np.ascontiguousarray(dc_all), locked=columns[0], low=columns[1], high=columns[2])
+    _, first, which = np.unique(np.asarray(inputs, dtype=float).reshape(n, -1), axis=0, return_index=True,
+                                return_inverse=True)
     return DragCases(which=which.reshape(-1).astype(np.int64), first=first.astype(np.int64),
-                     tables=np.ascontiguousarray(params_all[first]), dc=np.ascontiguousarray(dc_all[first]),
-                     locked=columns[0][first, 0], low=columns[1][first, 0], high=columns[2][first, 0])
+                     tables=np.ascontiguousarray(tables[first]), dc=np.ascontiguousarray(dc_all[first]),
+                     locked=columns[0][first], low=columns[1][first], high=columns[2][first])
 
 
 def _run_cases(P, cases: DragCases, free_wheels, kind, dk, on_idler, target_cone, rtol: float, engine_tables: dict):
@@ -479,7 +485,8 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
                    kinematics: GroupKinematics | None = None, surrogate: bool = False) -> GroupRun:
     """Run one group (as :func:`simulate_group`); with ``surrogate``, on the drag surrogate of each case.
 
-    The samples are grouped by drag case (:func:`drag_cases`): each case's free-wheeling speed is
+    The samples are grouped by drag case (:func:`drag_cases`, by temperature and output speed: the
+    transmission and the shift are the group's): each case's free-wheeling speed is
     solved once, on its exact table, and with ``surrogate`` one Chebyshev surrogate is built per
     case (:func:`dctsync.surrogate.surrogate_model`), on which all its samples' engagements run as
     ``simulate_shift(..., record=False, surrogate=True)`` runs them. Whether a study's cases repeat
@@ -488,6 +495,7 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
     drag; its bound is NaN like every exact run's.
     """
     n = P.shape[0]
+    temperature = np.broadcast_to(np.asarray(temperature_c, dtype=float), (n,))
     if kinematics is None:
         low, high = model.equilibrium_bracket() if model.kind.size else (0.0, 0.0)
         tables = drag_tables(transmission, model, temperature_c)
@@ -496,13 +504,12 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
         tables = group_tables(transmission, model, temperature_c, kinematics)
         dc, locked, low, high = kinematics.dc, kinematics.locked, kinematics.low, kinematics.high
         speeds, engines = kinematics.sleeve, kinematics.engine
-    cases = drag_cases(tables, dc, locked, low, high, model.kind.shape[0])
+    speeds, engines = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in (speeds, engines))
+    cases = drag_cases(tables, dc, locked, low, high, np.column_stack([temperature, speeds]))
     free_wheels = _free_wheels(cases.tables, model.kind, model.dk, cases.dc, model.on_idler, model.target_cone,
                                cases.locked, cases.low, cases.high)
     engine_tables, bounds = {}, {}
     if surrogate and model.kind.size:
-        temperature, speeds, engines = (np.broadcast_to(np.asarray(v, dtype=float), (n,))
-                                        for v in (temperature_c, speeds, engines))
         for j in np.flatnonzero(free_wheels[0] == FREE_WHEEL_OK):  # a case without a free-wheeling speed does not run
             row = cases.first[j]
             case = case_model(model, cases.tables[j], cases.dc[j], float(temperature[row]), float(speeds[row]),
