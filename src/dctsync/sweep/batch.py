@@ -13,7 +13,7 @@ the dog-tooth alignment. For a group
    array of output speeds (:func:`group_kinematics`, :func:`group_tables`);
 2. ``P`` is built once and its per-sample entries are recomputed (:func:`parameter_matrix`), with
    the same arithmetic as :func:`dctsync.shift.shift_parameters`;
-3. the samples whose drag inputs are the same bits form one *drag case* (:func:`drag_cases`: a
+3. the samples at one temperature and output speed form one *drag case* (:func:`drag_cases`: a
    grid study repeats its cases); one numba loop solves each case's free-wheeling speed (the
    search of :func:`dctsync.reflection.solve_free_wheel`), another runs
    :func:`dctsync.engine.compiled.simulate` for each sample without a trace (:func:`run_group`),
