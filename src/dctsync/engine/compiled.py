@@ -33,6 +33,7 @@ from dctsync.engine.model import (
     start,
     transition,
 )
+from dctsync.engine._trace import record_row
 from dctsync.engine.quadrature import speed_matching
 
 # The model's own rhs, guards and observe, inlined into the step loop by numba (the same Python
@@ -115,17 +116,6 @@ def _error_norm(y, y_new, error, rtol, atol, sleeve, theta_entry):
             scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
         total += (error[i] / scale) ** 2
     return np.sqrt(total / N_STATE)
-
-
-@numba.njit(cache=True)
-def _record(t, y, phase, times, states, phases, n_records):
-    """Store one trace row if there is room; returns the new row count."""
-    if n_records < times.shape[0]:
-        times[n_records] = t
-        states[n_records] = y
-        phases[n_records] = phase
-        n_records += 1
-    return n_records
 
 
 @numba.njit(cache=True, inline="always")
@@ -211,7 +201,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     for _ in range(MAX_STEPS):
         _observe(phase, t, y, f, drag, P, C)
         if record:
-            n_records = _record(t, y, phase, times, states, phases, n_records)
+            n_records = record_row(t, y, phase, times, states, phases, n_records)
         _guards(phase, t, y, P, C, g_old)
         growth = MAX_GROWTH
         while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
@@ -281,7 +271,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             y[i] = y_new[i]
         _observe(phase, t, y, f, drag_new, P, C)
         if record:
-            n_records = _record(t, y, phase, times, states, phases, n_records)
+            n_records = record_row(t, y, phase, times, states, phases, n_records)
         nxt = transition(phase, fired, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
         if nxt < 0:
             return -nxt, C, y, times, states, phases, n_records
