@@ -91,6 +91,13 @@ def test_the_samples_of_a_drag_case_hold_the_same_drag_inputs(reference):
     for rows, case in ((tables, cases.tables), (kinematics.dc, cases.dc), (kinematics.low, cases.low),
                        (kinematics.high, cases.high), (kinematics.locked, cases.locked)):
         assert np.asarray(rows).tobytes() == np.asarray(case)[cases.which].tobytes()
+    # the model a case's surrogate is built from folds the case's table again: the same rows, then padding
+    for j, row in enumerate(cases.first):
+        case = batch.case_model(model, cases.tables[j], cases.dc[j], temperatures[row], speeds[row],
+                                kinematics.engine[row], cases.locked[j])
+        rows = case.table.shape[0]
+        assert np.array_equal(case.table, cases.tables[j][:rows]) and not cases.tables[j][rows:].any()
+        assert case.table.tobytes() == build_drag_model(reference, 3, 4, speeds[row], temperatures[row]).table.tobytes()
 
 
 def test_a_sweep_run_equals_simulate_shift_on_the_surrogate(reference):

@@ -468,7 +468,7 @@ def simulate_group(transmission: Transmission, model: ShiftDragModel, P: np.ndar
 
 @dataclasses.dataclass(frozen=True)
 class GroupRun:
-    """What :func:`simulate_cases` returns: :func:`run_group`'s arrays, one row per sample, and the surrogates."""
+    """What :func:`simulate_cases` returns: :func:`run_group`'s arrays and the surrogates' bounds, one row per sample."""
 
     status: np.ndarray
     initial_speed: np.ndarray  # [rad/s]
@@ -477,8 +477,6 @@ class GroupRun:
     y: np.ndarray
     #: Stated error bound of the drag surrogate each sample's engine ran on [N m]; NaN where it ran on the exact drag.
     drag_surrogate_bound_nm: np.ndarray
-    #: Surrogates built for this group (one per drag case that got one).
-    surrogates_built: int
 
 
 def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
@@ -523,7 +521,7 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
                                                 model.on_idler, model.target_cone, float(rtol), engine_tables)
     bound_of = np.full(cases.first.size, np.nan)
     bound_of[list(bounds)] = list(bounds.values())
-    return GroupRun(status, initial, outcome, C, y, bound_of[cases.which], len(engine_tables))
+    return GroupRun(status, initial, outcome, C, y, bound_of[cases.which])
 
 
 def case_model(model: ShiftDragModel, table: np.ndarray, dc: np.ndarray, temperature_c: float, sleeve_speed: float,
