@@ -86,7 +86,7 @@ def test_the_samples_of_a_drag_case_hold_the_same_drag_inputs(reference):
     kinematics = batch.group_kinematics(reference, model, speeds)
     tables = batch.group_tables(reference, model, temperatures, kinematics)
     cases = batch.drag_cases(tables, kinematics.dc, kinematics.locked, kinematics.low, kinematics.high,
-                             np.column_stack([temperatures, speeds]))
+                             (temperatures, speeds))
     assert cases.first.size == 6
     for rows, case in ((tables, cases.tables), (kinematics.dc, cases.dc), (kinematics.low, cases.low),
                        (kinematics.high, cases.high), (kinematics.locked, cases.locked)):

@@ -375,22 +375,22 @@ class DragCases:
 def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
     """The drag cases of a group's rows (drag table, element offsets, free-wheel start and bracket).
 
-    ``inputs`` is ``(n, k)``: the values each row's drag inputs are computed from, elementwise (a
-    sweep's temperature and output speed, :func:`group_tables` and :func:`group_kinematics`), so
-    that rows with equal inputs hold the same bits and form one case; without it every row is its
-    own case. The rows of a case have the same free-wheeling speed and, in a grid study, share a
+    ``inputs`` is ``(temperature, output speed)`` of each row, from which its drag inputs are
+    computed elementwise (:func:`group_tables`, :func:`group_kinematics`), so that rows with equal
+    inputs hold the same bits and form one case; without it every row is its own case. The rows of a case have the same free-wheeling speed and, in a grid study, share a
     drag surrogate (:func:`simulate_cases`); their engine parameters ``P`` may differ.
     """
     n = tables.shape[0]
     columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
     dc = np.asarray(dc, dtype=float)
     dc_all = np.broadcast_to(dc, (n, dc.shape[-1]))
-    if inputs is None:
+    if inputs is not None:  # one complex number per row: a 1-D sort, equal exactly when both parts are
+        temperature, speed = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in inputs)
+        _, first, which = np.unique(temperature + 1j * speed, return_index=True, return_inverse=True)
+    if inputs is None or first.size == n:
         every = np.arange(n, dtype=np.int64)
         return DragCases(which=every, first=every, tables=np.ascontiguousarray(tables),
                          dc=np.ascontiguousarray(dc_all), locked=columns[0], low=columns[1], high=columns[2])
-    _, first, which = np.unique(np.asarray(inputs, dtype=float).reshape(n, -1), axis=0, return_index=True,
-                                return_inverse=True)
     return DragCases(which=which.reshape(-1).astype(np.int64), first=first.astype(np.int64),
                      tables=np.ascontiguousarray(tables[first]), dc=np.ascontiguousarray(dc_all[first]),
                      locked=columns[0][first], low=columns[1][first], high=columns[2][first])
@@ -503,7 +503,7 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
         dc, locked, low, high = kinematics.dc, kinematics.locked, kinematics.low, kinematics.high
         speeds, engines = kinematics.sleeve, kinematics.engine
     speeds, engines = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in (speeds, engines))
-    cases = drag_cases(tables, dc, locked, low, high, np.column_stack([temperature, speeds]))
+    cases = drag_cases(tables, dc, locked, low, high, (temperature, speeds))
     free_wheels = _free_wheels(cases.tables, model.kind, model.dk, cases.dc, model.on_idler, model.target_cone,
                                cases.locked, cases.low, cases.high)
     engine_tables, bounds = {}, {}
