@@ -225,23 +225,24 @@ def test_force_law_constant_from_the_entry_on_matches_the_reference_at_rtol_1e12
 def test_peak_drag_of_speed_matching_is_the_model_rule_in_both_engines(reference, shift, temperature, speed):
     # The peak drag of III is _peak_drag's 65 samples from the entry speed to the exit speed, at the cone torque
     # of the exit. The quadrature's exit is the sleeve speed exactly, with the entry's cone torque (constant
-    # force): its peak is the stall scan's (C_SCAN_PEAK), bit for bit the rule recomputed. The reference
-    # engine's exit is its located event, just past synchronism: the rule recomputed there.
+    # force): its peak is the stall scan's (C_SCAN_PEAK), bit for bit the rule recomputed. The compiled ODE's
+    # exit is just past synchronism (its Newton aims past the crossing): the rule evaluated there; the
+    # reference engine's is wherever scipy's root finder puts it: either way the rule, bit for bit.
     from dctsync.engine import reference as reference_engine
 
     model, P, start, atol = case(reference, shift, temperature, speed)
     scratch = np.empty(model.kind.size)
-    fast = run(model, P, start, atol)
-    ode = reference_engine.simulate(start, P, model.arrays, RTOL["reference"], atol, True)
+    fast, ode = run(model, P, start, atol), run(model, by_ode(P), start, atol)
+    scipy_run = reference_engine.simulate(start, P, model.arrays, RTOL["reference"], atol, True)
     sleeve = P[hybrid.P_SLEEVE_SPEED]
-    for result, reused in ((fast, True), (ode, False)):
+    exits = [speed_matching_exit(result)[1][hybrid.OMEGA] for result in (fast, ode, scipy_run)]
+    assert exits[0] == sleeve and exits[1] != sleeve
+    for result, exit_speed in zip((fast, ode, scipy_run), exits):
         C = result[1]
-        exit_speed = speed_matching_exit(result)[1][hybrid.OMEGA]
-        assert (exit_speed == sleeve) == reused
         cone = C[hybrid.C_CONE_DIRECTION] * P[hybrid.P_CONE]
+        assert C[hybrid.C_SCAN_CONE] == cone
         peak = hybrid._peak_drag(C[hybrid.C_SLIP_MATCH_START] + sleeve, exit_speed, cone, P, *model.arrays, scratch)
         assert C[hybrid.C_PEAK_DRAG] == peak
-        assert C[hybrid.C_SCAN_CONE] == cone
     assert fast[1][hybrid.C_SCAN_PEAK] == fast[1][hybrid.C_PEAK_DRAG]
 
 
