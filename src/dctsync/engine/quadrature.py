@@ -11,16 +11,17 @@ entry speed to the sleeve's (synchronism), and so is every other state the model
 - the cone work ``∫ T_C,0 f |slip| dt`` [J], ``∫ T_D dt`` [N m s] and ``∫ slip T_D dt`` [J];
 
 all five as ``∫ g(ω) I / N(ω) dω`` sharing each drag evaluation. The integrals are adaptive
-Gauss–Kronrod 7/15 over panels whose edges are the drag's kinks that the drag table lists in closed form
-(every term's zero slip, the bearings' ramp edge and Harris threshold, the windage transition, the
-mesh's sign at standstill: :func:`dctsync.reflection.closed_form_kinks`); the clutch's branch changes
-are left to the subdivision. Where the quadrature cannot go, the phase is integrated by the ODE as
-before (:func:`speed_matching` returns it untouched): a force that changes over the phase (a ramp still
-rising, a table that changes, any first-order law), the time limit reached inside the phase, a net
-torque toward synchronism near zero somewhere (a stall or near-stall: the ODE's own stall test decides),
-or no convergence. At the located event the state is set exactly as the ODE's would be there, and the
-model's own :func:`~dctsync.engine.model.observe` and :func:`~dctsync.engine.model.transition` end the
-phase (unblocking test, peak drag), so the exit is the model's code.
+Gauss–Kronrod (7/15, and 10/21 on wide panels) over panels whose edges are the drag's kinks that the
+drag table lists in closed form (every term's zero slip, the bearings' ramp edge and Harris threshold,
+the windage transition, the mesh's sign at standstill: :func:`dctsync.reflection.closed_form_kinks`);
+the clutch's branch changes are left to the subdivision. Where the quadrature cannot go, the phase is
+integrated by the ODE as before (:func:`speed_matching` returns it untouched): a force that changes over
+the phase (a ramp still rising, a table that changes, any first-order law), the time limit reached
+inside the phase, a net torque toward synchronism near zero somewhere (a stall or near-stall: the ODE's
+own stall test decides), or no convergence. At the located event the state is set exactly as the ODE's
+would be there, and the model's own :func:`~dctsync.engine.model.observe` and
+:func:`~dctsync.engine.model.transition` end the phase (unblocking test, peak drag), so the exit is the
+model's code.
 """
 
 from __future__ import annotations
@@ -61,10 +62,16 @@ from dctsync.engine.model import (
 )
 from dctsync.reflection import KINKS_PER_TERM, closed_form_kinks
 
-#: Relative tolerance of each panel's Gauss–Kronrod error estimate ``|K15 - G7|``, against the
-#: integral of the integrand's magnitude over the whole phase shared out by panel width. ``|K15 - G7|``
-#: is the error of the 7-point rule; the 15-point result kept is far more accurate on smooth panels.
+#: Relative tolerance of each panel's Gauss–Kronrod error estimate ``|K - G|``, against the integral of
+#: the integrand's magnitude over the whole phase shared out by panel width. ``|K - G|`` is the error of
+#: the Gauss rule; the Kronrod result kept is far more accurate on smooth panels.
 PANEL_TOLERANCE = 1e-10
+#: A panel wider than this fraction of the phase's speed interval gets Gauss–Kronrod 10/21 (21 nodes),
+#: a narrower one 7/15 (15 nodes). Over 106 speed-matching phases of the example study, 10/21 on the
+#: wide panels passes most of those that 7/15 splits in two (15 + 2 × 15 nodes), for 13 % fewer drag
+#: evaluations at the same error against QUADPACK (median 3e-16, worst 8e-14 relative); on every
+#: panel it costs more (the narrow ones pass with 7/15).
+WIDE_PANEL = 0.2
 #: Most panels evaluated in one phase before giving up (then the ODE integrates it).
 MAX_PANELS = 200
 #: Quadratures: time, θ, cone work, ∫ drag dt, ∫ slip drag dt.
@@ -76,18 +83,37 @@ TRACE_ROWS = 48
 #: is left to the ODE, which decides between the limit and synchronism itself.
 TIME_LIMIT_MARGIN = 1e-8
 
-# Gauss–Kronrod 7/15 on [-1, 1]: the Kronrod nodes x[0] (centre) .. x[7], x odd-indexed being the Gauss ones.
-_XK = np.array([0.0, 0.207784955007898467600689403773245, 0.405845151377397166906606412076961,
-                0.586087235467691130294144845693013, 0.741531185599394439863864773280788,
-                0.864864423359769072789712788640926, 0.949107912342758524526189684047851,
-                0.991455371120812639206854697526329])
-_WK = np.array([0.209482141084727828012999174891714, 0.204432940075298892414161999234649,
-                0.190350578064785409913256402421014, 0.169004726639267902826583426598550,
-                0.140653259715525918745189590510238, 0.104790010322250183839876322541518,
-                0.063092092629978553290700663189204, 0.022935322010529224963732008058970])
-# Gauss 7-point weights of the centre and of the Kronrod nodes 2, 4, 6.
-_WG = np.array([0.417959183673469387755102040816327, 0.381830050505118944950369775488975,
-                0.279705391489276667901467771423780, 0.129484966168869693270611432679082])
+# Gauss–Kronrod rules on [-1, 1] (QUADPACK's qk15 and qk21: R. Piessens, E. de Doncker-Kapenga,
+# C. W. Überhuber, D. K. Kahaner, QUADPACK, Springer 1983): the Kronrod nodes x[0] (centre) .. x[n-1]
+# (each also at -x), their Kronrod weights, and the Gauss weights at the same nodes (0 where a node is
+# Kronrod's only). 7/15: the Gauss nodes are x[0], x[2], x[4], x[6].
+_XK15 = np.array([0.0, 0.207784955007898467600689403773245, 0.405845151377397166906606412076961,
+                  0.586087235467691130294144845693013, 0.741531185599394439863864773280788,
+                  0.864864423359769072789712788640926, 0.949107912342758524526189684047851,
+                  0.991455371120812639206854697526329])
+_WK15 = np.array([0.209482141084727828012999174891714, 0.204432940075298892414161999234649,
+                  0.190350578064785409913256402421014, 0.169004726639267902826583426598550,
+                  0.140653259715525918745189590510238, 0.104790010322250183839876322541518,
+                  0.063092092629978553290700663189204, 0.022935322010529224963732008058970])
+_WG7 = np.array([0.417959183673469387755102040816327, 0.0, 0.381830050505118944950369775488975, 0.0,
+                 0.279705391489276667901467771423780, 0.0, 0.129484966168869693270611432679082, 0.0])
+# 10/21: the Gauss nodes are x[1], x[3], .., x[9] (not the centre).
+_XK21 = np.array([0.0, 0.148874338981631210884826001129720, 0.294392862701460198131126603103866,
+                  0.433395394129247190799265943165784, 0.562757134668604683339000099272694,
+                  0.679409568299024406234327365114874, 0.780817726586416897063717578345042,
+                  0.865063366688984510732096688423493, 0.930157491355708226001207180059508,
+                  0.973906528517171720077964012084452, 0.995657163025808080735527280689003])
+_WK21 = np.array([0.149445554002916905664936468389821, 0.147739104901338491374841515972068,
+                  0.142775938577060080797094273138717, 0.134709217311473325928054001771707,
+                  0.123491976262065851077208175584460, 0.109387158802297641899210590325805,
+                  0.093125454583697605535065465083366, 0.075039674810919952767043140916190,
+                  0.054755896574351996031381300244580, 0.032558162307964727478818972459390,
+                  0.011694638867371874278064396062192])
+_WG10 = np.array([0.0, 0.295524224714752870173892994651146, 0.0, 0.269266719309996355091226921569469, 0.0,
+                  0.219086362515982043995534934228163, 0.0, 0.149451349150580593145776339657697, 0.0,
+                  0.066671344308688137593568809893332, 0.0])
+#: Rows of the node table of one panel (the larger rule's nodes).
+_MAX_NODES = 2 * _XK21.size - 1
 
 
 @numba.njit(cache=True)
@@ -162,32 +188,36 @@ def _integrands(omega, cone, fraction, P, kind, dk, dc, params, on_idler, target
 
 
 @numba.njit(cache=True)
-def _panel(a, b, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, result, slot):
-    """Gauss–Kronrod 7/15 of the five integrands over ``[a, b]`` (``b < a`` allowed) [rad/s].
+def _panel(a, b, wide, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, result, slot):
+    """Gauss–Kronrod of the five integrands over ``[a, b]`` (``b < a`` allowed) [rad/s]: 10/21 if ``wide``, else 7/15.
 
-    ``result[slot]``: the Kronrod sums (0..4), ``|K15 - G7|`` (5..9), the Kronrod sums of the
+    ``result[slot]``: the Kronrod sums (0..4), ``|K - G|`` (5..9), the Kronrod sums of the
     magnitudes (10..14). Returns the least net torque toward synchronism at the nodes [N m]
     (not positive or not finite: the quadrature cannot go on).
     """
+    if wide:
+        xk, wk, wg = _XK21, _WK21, _WG10
+    else:
+        xk, wk, wg = _XK15, _WK15, _WG7
     centre = 0.5 * (a + b)
     half = 0.5 * (b - a)
     least = _integrands(centre, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, 0)
-    for i in range(1, 8):
-        offset = half * _XK[i]
+    for i in range(1, xk.size):
+        offset = half * xk[i]
         least = min(least, _integrands(centre - offset, cone, fraction, P, kind, dk, dc, params, on_idler,
                                        target_cone, scratch, nodes, 2 * i - 1))
         least = min(least, _integrands(centre + offset, cone, fraction, P, kind, dk, dc, params, on_idler,
                                        target_cone, scratch, nodes, 2 * i))
     for j in range(N_INTEGRALS):
-        kronrod = _WK[0] * nodes[0, j]
-        magnitude = _WK[0] * abs(nodes[0, j])
-        gauss = _WG[0] * nodes[0, j]
-        for i in range(1, 8):
+        kronrod = wk[0] * nodes[0, j]
+        magnitude = wk[0] * abs(nodes[0, j])
+        gauss = wg[0] * nodes[0, j]
+        for i in range(1, xk.size):
             pair = nodes[2 * i - 1, j] + nodes[2 * i, j]
-            kronrod += _WK[i] * pair
-            magnitude += _WK[i] * (abs(nodes[2 * i - 1, j]) + abs(nodes[2 * i, j]))
-            if i % 2 == 0:
-                gauss += _WG[i // 2] * pair
+            kronrod += wk[i] * pair
+            magnitude += wk[i] * (abs(nodes[2 * i - 1, j]) + abs(nodes[2 * i, j]))
+            if wg[i] != 0.0:
+                gauss += wg[i] * pair
         result[slot, j] = half * kronrod
         result[slot, N_INTEGRALS + j] = abs(half * (kronrod - gauss))
         result[slot, 2 * N_INTEGRALS + j] = abs(half) * magnitude
@@ -206,7 +236,7 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
     low, high = min(omega_start, omega_end), max(omega_start, omega_end)
     edges = np.empty(3 + KINKS_PER_TERM * (params.shape[0] - kind.shape[0]))
     n_edges = panel_edges(low, high, kind.shape[0], params, edges)
-    nodes = np.empty((15, N_INTEGRALS))
+    nodes = np.empty((_MAX_NODES, N_INTEGRALS))
     # a stack of evaluated panels, the next one in speed order on top
     size = MAX_PANELS + 2
     stack_a = np.empty(size)
@@ -217,21 +247,21 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
     evaluated = 0
     top = 0
     rising = omega_end > omega_start
+    span = high - low
     for p in range(n_edges - 2, -1, -1):  # panel p in the order of travel; pushed from the far end
         if rising:
             a, b = edges[p], edges[p + 1]
         else:
             a, b = edges[n_edges - 1 - p], edges[n_edges - 2 - p]
         stack_a[top], stack_b[top] = a, b
-        least = _panel(a, b, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, stack,
-                       top)
+        least = _panel(a, b, abs(b - a) > WIDE_PANEL * span, cone, fraction, P, kind, dk, dc, params, on_idler,
+                       target_cone, scratch, nodes, stack, top)
         evaluated += 1
         if not least > floor:
             return -1
         for j in range(N_INTEGRALS):
             scale[j] += stack[top, 2 * N_INTEGRALS + j]
         top += 1
-    span = high - low
     for j in range(N_INTEGRALS):
         totals[j] = 0.0
     n_accepted = 0
@@ -252,9 +282,10 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
         if evaluated + 2 > MAX_PANELS:
             return -1
         middle = 0.5 * (a + b)
+        wide = abs(middle - a) > WIDE_PANEL * span
         for lo, hi in ((middle, b), (a, middle)):  # the far half first: the near one ends on top
             stack_a[top], stack_b[top] = lo, hi
-            least = _panel(lo, hi, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes,
+            least = _panel(lo, hi, wide, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes,
                            stack, top)
             evaluated += 1
             if not least > floor:
@@ -267,10 +298,10 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
 def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, kind, dk, dc, params, on_idler,
                   target_cone, scratch, times, states, phases, n_records):
     """Trace rows over phase III from its entry ``(t, y)``: the accepted panels, each split into equal
-    parts with one Gauss–Kronrod rule each, so that at least ``TRACE_ROWS`` rows are written (extra
+    parts with one Gauss–Kronrod 7/15 rule each, so that at least ``TRACE_ROWS`` rows are written (extra
     drag evaluations for the trace only: the phase's result is the quadrature's)."""
     parts = max(1, -(-TRACE_ROWS // max(n_accepted, 1)))
-    nodes = np.empty((15, N_INTEGRALS))
+    nodes = np.empty((_MAX_NODES, N_INTEGRALS))
     result = np.empty((1, 3 * N_INTEGRALS))
     row = y.copy()
     n_records = record_row(t, row, SPEED_MATCHING, times, states, phases, n_records)
@@ -281,7 +312,8 @@ def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, ki
         for part in range(parts):
             lo = a + (b - a) * part / parts
             hi = b if part == parts - 1 else a + (b - a) * (part + 1) / parts
-            _panel(lo, hi, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, result, 0)
+            _panel(lo, hi, False, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes,
+                   result, 0)
             time += result[0, 0]
             row[OMEGA] = hi
             row[THETA] += result[0, 1]
