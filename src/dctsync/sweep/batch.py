@@ -375,22 +375,22 @@ class DragCases:
 def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
     """The drag cases of a group's rows (drag table, element offsets, free-wheel start and bracket).
 
-    ``inputs`` is ``(n, k)``: the values each row's drag inputs are computed from, elementwise (a
-    sweep's temperature and output speed, :func:`group_tables` and :func:`group_kinematics`), so
-    that rows with equal inputs hold the same bits and form one case; without it every row is its
-    own case. The rows of a case have the same free-wheeling speed and, in a grid study, share a
+    ``inputs`` is ``(temperature, output speed)`` of each row, from which its drag inputs are
+    computed elementwise (:func:`group_tables`, :func:`group_kinematics`), so that rows with equal
+    inputs hold the same bits and form one case; without it every row is its own case. The rows of a case have the same free-wheeling speed and, in a grid study, share a
     drag surrogate (:func:`simulate_cases`); their engine parameters ``P`` may differ.
     """
     n = tables.shape[0]
     columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
     dc = np.asarray(dc, dtype=float)
     dc_all = np.broadcast_to(dc, (n, dc.shape[-1]))
-    if inputs is None:
+    if inputs is not None:  # one complex number per row: a 1-D sort, equal exactly when both parts are
+        temperature, speed = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in inputs)
+        _, first, which = np.unique(temperature + 1j * speed, return_index=True, return_inverse=True)
+    if inputs is None or first.size == n:
         every = np.arange(n, dtype=np.int64)
         return DragCases(which=every, first=every, tables=np.ascontiguousarray(tables),
                          dc=np.ascontiguousarray(dc_all), locked=columns[0], low=columns[1], high=columns[2])
-    _, first, which = np.unique(np.asarray(inputs, dtype=float).reshape(n, -1), axis=0, return_index=True,
-                                return_inverse=True)
     return DragCases(which=which.reshape(-1).astype(np.int64), first=first.astype(np.int64),
                      tables=np.ascontiguousarray(tables[first]), dc=np.ascontiguousarray(dc_all[first]),
                      locked=columns[0][first], low=columns[1][first], high=columns[2][first])
@@ -468,7 +468,7 @@ def simulate_group(transmission: Transmission, model: ShiftDragModel, P: np.ndar
 
 @dataclasses.dataclass(frozen=True)
 class GroupRun:
-    """What :func:`simulate_cases` returns: :func:`run_group`'s arrays, one row per sample, and the surrogates."""
+    """What :func:`simulate_cases` returns: :func:`run_group`'s arrays and the surrogates' bounds, one row per sample."""
 
     status: np.ndarray
     initial_speed: np.ndarray  # [rad/s]
@@ -477,8 +477,6 @@ class GroupRun:
     y: np.ndarray
     #: Stated error bound of the drag surrogate each sample's engine ran on [N m]; NaN where it ran on the exact drag.
     drag_surrogate_bound_nm: np.ndarray
-    #: Surrogates built for this group (one per drag case that got one).
-    surrogates_built: int
 
 
 def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
@@ -505,7 +503,7 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
         dc, locked, low, high = kinematics.dc, kinematics.locked, kinematics.low, kinematics.high
         speeds, engines = kinematics.sleeve, kinematics.engine
     speeds, engines = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in (speeds, engines))
-    cases = drag_cases(tables, dc, locked, low, high, np.column_stack([temperature, speeds]))
+    cases = drag_cases(tables, dc, locked, low, high, (temperature, speeds))
     free_wheels = _free_wheels(cases.tables, model.kind, model.dk, cases.dc, model.on_idler, model.target_cone,
                                cases.locked, cases.low, cases.high)
     engine_tables, bounds = {}, {}
@@ -523,7 +521,7 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
                                                 model.on_idler, model.target_cone, float(rtol), engine_tables)
     bound_of = np.full(cases.first.size, np.nan)
     bound_of[list(bounds)] = list(bounds.values())
-    return GroupRun(status, initial, outcome, C, y, bound_of[cases.which], len(engine_tables))
+    return GroupRun(status, initial, outcome, C, y, bound_of[cases.which])
 
 
 def case_model(model: ShiftDragModel, table: np.ndarray, dc: np.ndarray, temperature_c: float, sleeve_speed: float,
