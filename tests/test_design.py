@@ -9,16 +9,15 @@ import pandas as pd
 import pytest
 
 from dctsync import design
-from _cli import run_cli
 from dctsync.reflection import RPM
 from dctsync.shift import shift_parameters, simulate_shift
 from dctsync.sweep import batch
 
+from _cli import run_cli
+
 #: Thermal limits far above any engagement here: only the time decides the force.
 LOOSE_THERMAL = {"specific_friction_work_limit_j_mm2": 10.0, "mean_friction_power_limit_w_mm2": 50.0}
 FORCE_ONLY = {"sleeve_force_n": (100.0, 4000.0)}
-
-
 
 
 def gear_3_designs():

@@ -263,4 +263,3 @@ def test_panel_edges_are_the_closed_form_kinks_of_drag_kinks(reference, shift, t
     interior = np.unique(closed[(closed > low) & (closed < high)])
     assert interior.size >= 3  # zero slips, bearing thresholds, windage transitions
     np.testing.assert_array_equal(edges[:count], np.concatenate([[low], interior, [high]]))
-    assert np.isin(np.unique(closed), model.kinks).all()

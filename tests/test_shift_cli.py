@@ -18,8 +18,6 @@ TRACE_COLUMNS = (["time_s", "phase", "sleeve_position_mm", "sleeve_velocity_m_s"
                  + [f"{name}_nm" for name in COMPONENTS] + ["absolute_nm", "relative_nm", "net_drag_nm"])
 
 
-
-
 def test_shift_json_parses_and_reports_an_engaged_4_3(capsys, reference):
     code, out, err = run_cli(capsys, "shift", "4-3", "--temperature", "40", "--json")
     assert code == 0, err

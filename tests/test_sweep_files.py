@@ -240,12 +240,13 @@ def test_sigterm_ends_a_sweep_releasing_the_lock_and_resume_completes_it(capsys,
                               "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "PYTHONPATH": SRC})
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 600  # a cold numba cache on a loaded machine takes minutes to the first chunk
         while time.monotonic() < deadline:
             manifest = out / "manifest.json"
             if manifest.exists() and json.loads(manifest.read_text())["chunks"]:
                 break
             time.sleep(0.05)
+        assert sweep.poll() is None, "the sweep ended before its first chunk was recorded"
         sweep.send_signal(signal.SIGTERM)
         _, err = sweep.communicate(timeout=120)
     finally:

@@ -59,11 +59,16 @@ def test_a_grid_study_runs_on_the_surrogate_within_its_bound_of_the_exact_sweep(
     auto, off = grid_study(), grid_study(drag_surrogate="off")
     assert runner.runs_per_drag_case(auto) == 12 >= BREAK_EVEN_USES and runner.uses_drag_surrogate(auto)
     approximate = sweep(auto)
-    # one build per drag case and chunk: 4 cases of 12 contiguous runs in chunks of 20 (cuts at 20 and 40)
-    assert len(builds) == 6
+    # 4 cases of 12 contiguous runs in chunks of 20 (cuts at 20 and 40): a build per case and chunk where the chunk
+    # holds at least BREAK_EVEN_USES (8) of its runs; the 4 runs of the second and of the fourth case in chunk 1 are exact
+    assert len(builds) == 4
     exact = sweep(off)
-    assert len(builds) == 6 and exact["drag_surrogate_bound_nm"].isna().all()
+    assert len(builds) == 4 and exact["drag_surrogate_bound_nm"].isna().all()
     bound = approximate["drag_surrogate_bound_nm"].to_numpy()
+    cut_short = np.zeros(bound.size, dtype=bool)
+    cut_short[20:24] = cut_short[36:40] = True
+    assert np.isnan(bound[cut_short]).all()
+    bound = bound[~cut_short]
     assert np.all((bound > 0.0) & (bound < 1e-9))  # N m: the stated bound on the reference transmission
     assert approximate["outcome"].tolist() == exact["outcome"].tolist()
     assert approximate["reason"].tolist() == exact["reason"].tolist()

@@ -31,8 +31,6 @@ NUMBER = r"[+\-−]?(\d+\.?\d*|\.\d+)(e[+\-]?\d+)?"
 NUMERIC_CELL = re.compile(rf"^{NUMBER}( / {NUMBER})?$")
 
 
-
-
 def _commands():
     import typer
 
@@ -45,7 +43,7 @@ def _squeezed(text: str) -> str:
 
 
 @pytest.mark.parametrize("name", sorted(_commands()))
-def test_every_help_text_keeps_its_bracketed_units(capsys, monkeypatch, name):
+def test_every_help_text_keeps_its_bracketed_units(capsys, name):
     # "[rpm]" used to be eaten as a rich markup tag: "Speed of the target's output shaft (sleeve) ."
     command = _commands()[name]
     expected = [token for param in command.params for token in BRACKETED.findall(getattr(param, "help", None) or "")]
@@ -56,7 +54,7 @@ def test_every_help_text_keeps_its_bracketed_units(capsys, monkeypatch, name):
     assert not missing, f"dctsync {name} --help lost {missing}"
 
 
-def test_the_reported_help_lines_show_rpm(capsys, monkeypatch):
+def test_the_reported_help_lines_show_rpm(capsys):
     assert "(sleeve)[rpm]" in _squeezed(run_wide(capsys, "drag", "--help")[1])
     assert "Targetspeedatstart[rpm](default:free-wheeling)" in _squeezed(run_wide(capsys, "shift", "--help")[1])
 
@@ -101,7 +99,7 @@ def _unlabelled_numeric_columns(text: str):
     ("shift", "4-3"), ("shift", "3-4", "--temperature", "0"), ("fluid",), ("drag", "--all", "--temperature", "40"),
     ("drag", "--target", "3", "--engaged", "4"), ("components",), ("calibrate",),
 ])
-def test_every_numeric_column_of_a_cli_table_names_its_unit(capsys, monkeypatch, args):
+def test_every_numeric_column_of_a_cli_table_names_its_unit(capsys, args):
     code, out, err = run_wide(capsys, *args)
     assert code == 0, err
     tables = _tables(out)
@@ -115,7 +113,7 @@ def test_the_column_check_fails_on_a_column_without_unit():
     assert _unlabelled_numeric_columns(text) == ["'Timeline': column 'time'"]
 
 
-def test_shift_tables_show_the_units_the_issue_found_missing(capsys, monkeypatch):
+def test_shift_tables_show_the_units_the_issue_found_missing(capsys):
     out = run_wide(capsys, "shift", "4-3")[1]
     for label in ("from [ms]", "duration [ms]", "speed-matching time [ms]", "engagement time [ms]",
                   "largest slip after unblocking [rpm]", "time [ms]"):
@@ -156,7 +154,7 @@ def test_drag_at_synchroniser_takes_rpm_by_keyword(reference):
 NAN_WORD = re.compile(r"\bnan\b", re.IGNORECASE)
 
 
-def test_a_shift_that_times_out_shows_dashes_with_the_reason_not_nan(capsys, monkeypatch):
+def test_a_shift_that_times_out_shows_dashes_with_the_reason_not_nan(capsys):
     # The issue: "speed-matching time nan" and a row of nan at 5 N (the smallest force is 1 N).
     code, out, err = run_wide(capsys, "shift", "4-3", "--sleeve-force-n", "10")
     assert code == 0, err

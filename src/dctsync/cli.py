@@ -896,13 +896,11 @@ def _numeric_options() -> dict:
     from dctsync.fluid import REFERENCE_RANGE_C
     from dctsync.operating import OUTPUT_SPEED_RANGE_RPM, VEHICLE_SPEED_RANGE_KMH
 
-    engine = reference_transmission().engine
     temperature = f"between {REFERENCE_RANGE_C[0]:g} and {REFERENCE_RANGE_C[1]:g} °C (the reference fluid's validity range)"
     return {"--temperature": temperature, "-t": temperature,
             "--output-speed-rpm": f"between {OUTPUT_SPEED_RANGE_RPM[0]:g} and {OUTPUT_SPEED_RANGE_RPM[1]:g} rpm",
             "--vehicle-speed-kmh": f"between {VEHICLE_SPEED_RANGE_KMH[0]:g} and {VEHICLE_SPEED_RANGE_KMH[1]:g} km/h",
-            "--engine-speed-rpm": f"in rpm between engine.idle_speed_rpm and engine.max_speed_rpm of the transmission "
-                                  f"({engine.idle_speed_rpm:g} and {engine.max_speed_rpm:g} rpm for the reference)",
+            "--engine-speed-rpm": "in rpm between engine.idle_speed_rpm and engine.max_speed_rpm of the transmission",
             "--initial-speed-rpm": "between -20000 and 20000 rpm",
             "--sleeve-force-n": _schema_range("actuator.sleeve_force_n", "N"),
             "--rise-time-s": _schema_range("actuator.rise_time_s", "s"),
@@ -912,53 +910,51 @@ def _numeric_options() -> dict:
             "--dt-ms": "between 0.0001 and 10 ms", "--constant-drag-nm": "greater than 0 and at most 1000 N m"}
 
 
-def _not_a_number_option(argv) -> Optional[str]:
-    """The refusal of the first numeric option whose value is not a finite number (``abc``, ``''``,
-    ``nan``, ``inf``), with what the option allows; None when every one is a number."""
-    allowed = _numeric_options()
-    for index, token in enumerate(argv):
-        option, equals, value = token.partition("=")
-        if option not in allowed or (not equals and index + 1 >= len(argv)):
-            continue
-        value = value if equals else argv[index + 1]
-        try:
-            number = float(value)
-        except ValueError:
-            return f"{option} = {echo(value)}: must be a number {allowed[option]}"
-        if not math.isfinite(number):
-            return f"{option} = {value.strip()}: must be a finite number {allowed[option]}"
-    return None
-
-
 def _integer_options() -> dict:
     """Each whole-number option and what it allows, for the refusal of a value that is not one."""
-    gear = "a whole number: a gear of the transmission (dctsync gears lists them)"
+    gear = "a whole number: a gear of the transmission"
     return {"--workers": f"a whole number between {WORKERS_RANGE[0]} and {WORKERS_RANGE[1]}",
             "--target": gear, "--engaged": gear, "--fmi": " or ".join(map(str, FMI_VERSIONS))}
 
 
-def _not_an_integer_option(argv) -> Optional[str]:
-    """The refusal of the first whole-number option whose value is not one (``abc``, ``2.5``), with what
-    the option allows; None when every one is a whole number."""
-    allowed = _integer_options()
+def _option_values(argv, names):
+    """``(option, value)`` of each option of ``names`` in ``argv`` that is given a value (``--x V`` or ``--x=V``)."""
     for index, token in enumerate(argv):
         option, equals, value = token.partition("=")
-        if option not in allowed or (not equals and index + 1 >= len(argv)):
+        if option in names and (equals or index + 1 < len(argv)):
+            yield option, value if equals else argv[index + 1]
+
+
+def _not_a_number_option(argv) -> Optional[str]:
+    """The refusal of the first numeric option whose value is not a finite number (``abc``, ``''``,
+    ``nan``, ``inf``), or of the first whole-number option whose value is not one (``2.5``), with what the
+    option allows; None when every one is fine."""
+    numeric, integer = _numeric_options(), _integer_options()
+    for option, value in _option_values(argv, numeric.keys() | integer.keys()):
+        if option in integer:
+            try:
+                int(value)
+            except ValueError:
+                return f"{option} = {echo(value)}: must be {integer[option]}"
             continue
-        value = value if equals else argv[index + 1]
+        allowed = numeric[option]
+        if option == "--engine-speed-rpm" and not any(name == "--transmission" for name, _ in
+                                                      _option_values(argv, ("--transmission",))):
+            engine = reference_transmission().engine  # loaded only for this refusal
+            allowed += f" ({engine.idle_speed_rpm:g} and {engine.max_speed_rpm:g} rpm for the reference)"
         try:
-            int(value)
+            number = float(value)
         except ValueError:
-            return f"{option} = {echo(value)}: must be {allowed[option]}"
+            return f"{option} = {echo(value)}: must be a number {allowed}"
+        if not math.isfinite(number):
+            return f"{option} = {value.strip()}: must be a finite number {allowed}"
     return None
 
 
 def _empty_path_option(argv) -> Optional[str]:
     """The first path option given an empty value (``--out ""``), which would mean the current folder."""
-    for index, token in enumerate(argv):
-        option, equals, value = token.partition("=")
-        if option in PATH_OPTIONS and ((equals and not value.strip()) or
-                                       (not equals and index + 1 < len(argv) and not argv[index + 1].strip())):
+    for option, value in _option_values(argv, PATH_OPTIONS):
+        if not value.strip():
             return option
     return None
 
@@ -977,7 +973,7 @@ def main(argv=None):
         empty = _empty_path_option(argv)
         if empty is not None:
             raise BadInput(f"{empty} = '': empty; give a {'folder' if empty == '--out' else 'file'} name")
-        not_a_number = _not_a_number_option(argv) or _not_an_integer_option(argv)
+        not_a_number = _not_a_number_option(argv)
         if not_a_number is not None:
             raise BadInput(not_a_number)
         code = app(args=argv, standalone_mode=False)

@@ -342,6 +342,7 @@ def _clutch_kinks(table, r, low, high, out):
 
 @numba.njit(cache=True)
 def _add_kink(speed, low, high, out, count):
+    """Append ``speed`` [rad/s] to ``out`` if it lies in ``[low, high]``; returns the new count."""
     if low <= speed <= high:
         out[count] = speed
         count += 1

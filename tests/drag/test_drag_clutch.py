@@ -252,9 +252,9 @@ def test_paper_variant_uses_the_printed_g_r_switch_and_capillary_reading():
     assert r < RO
     assert a * (r**2 - RI**2) - b * (r - RI) - c == pytest.approx(0.0, abs=1e-9 * c)
     # at Re 503 (between the printed 500 and the continuous 506.6) the two variants' f differ
-    from dctsync.drag.clutch import _yuan_flow_coefficients_kernel
-    assert _yuan_flow_coefficients_kernel(503.0, 0.0)[0] == pytest.approx(0.885 * 503.0**-0.367, rel=1e-14)
-    assert _yuan_flow_coefficients_kernel(503.0, 1.0)[0] == 0.09
+    from dctsync.drag.clutch import _yuan_flow_coefficients_from_log
+    assert _yuan_flow_coefficients_from_log(math.log(503.0), 0.0)[0] == pytest.approx(0.885 * 503.0**-0.367, rel=1e-14)
+    assert _yuan_flow_coefficients_from_log(math.log(503.0), 1.0)[0] == 0.09
 
 
 # ----------------------------------------------------------------------------- co-rotating plates (a DCT's drum)

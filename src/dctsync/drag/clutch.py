@@ -146,12 +146,6 @@ def _yuan_flow_coefficients_from_log(log_reynolds, variant):
     return f, g_r
 
 
-@numba.njit(cache=True)
-def _yuan_flow_coefficients_kernel(reynolds, variant):
-    """Yuan's centrifugal coefficient f (eq 12) and flow coefficient G_r (eq 13) at ``reynolds``."""
-    return _yuan_flow_coefficients_from_log(math.log(reynolds) if reynolds > 0.0 else -math.inf, variant)
-
-
 @numba.njit(cache=True, inline="always")
 def _slip_log(slip_speed):
     """``log|slip_speed|`` [-], ``-inf`` at zero slip (no log of 0, whose flag numpy would report from a ufunc)."""

@@ -174,9 +174,11 @@ def aiding_share(t, resist) -> float:
     ``resist`` [N m] is taken linear between the rows at times ``t`` [s] (the trace's own
     interpolation): an interval whose ends differ in sign aids from its aiding end to the zero
     crossing inside it, so the share does not depend on how finely the trace is sampled where the sign
-    changes. An exact zero neither aids nor resists.
+    changes. An exact zero neither aids nor resists. NaN when the rows span no time.
     """
     t, resist = np.asarray(t, dtype=float), np.asarray(resist, dtype=float)
+    if not t[-1] > t[0]:  # no time to share out (NaN: does not apply)
+        return math.nan
     start, end = resist[:-1], resist[1:]
     share = np.where((start < 0.0) & (end < 0.0), 1.0, 0.0)  # of each interval
     rising = (start < 0.0) & (end >= 0.0)  # aids until the crossing

@@ -368,8 +368,8 @@ class DragCases:
     tables: np.ndarray  # (cases, rows, TABLE_COLUMNS)
     dc: np.ndarray  # (cases, elements)
     locked: np.ndarray  # (cases,) [rad/s]
-    low: np.ndarray
-    high: np.ndarray
+    low: np.ndarray  # (cases,) the free-wheel bracket [rad/s]
+    high: np.ndarray  # (cases,) [rad/s]
 
 
 def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
@@ -377,8 +377,9 @@ def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
 
     ``inputs`` is ``(temperature, output speed)`` of each row, from which its drag inputs are
     computed elementwise (:func:`group_tables`, :func:`group_kinematics`), so that rows with equal
-    inputs hold the same bits and form one case; without it every row is its own case. The rows of a case have the same free-wheeling speed and, in a grid study, share a
-    drag surrogate (:func:`simulate_cases`); their engine parameters ``P`` may differ.
+    inputs hold the same bits and form one case; without it every row is its own case. The rows of a
+    case have the same free-wheeling speed and, in a grid study, share a drag surrogate
+    (:func:`simulate_cases`); their engine parameters ``P`` may differ.
     """
     n = tables.shape[0]
     columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
@@ -480,8 +481,10 @@ class GroupRun:
 
 
 def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
-                   kinematics: GroupKinematics | None = None, surrogate: bool = False) -> GroupRun:
-    """Run one group (as :func:`simulate_group`); with ``surrogate``, on the drag surrogate of each case.
+                   kinematics: GroupKinematics | None = None, surrogate: bool = False,
+                   min_case_runs: int = 1) -> GroupRun:
+    """Run one group (as :func:`simulate_group`); with ``surrogate``, on the drag surrogate of each case
+    that holds at least ``min_case_runs`` of the group's rows (fewer: the exact drag).
 
     The samples are grouped by drag case (:func:`drag_cases`, by temperature and output speed: the
     transmission and the shift are the group's): each case's free-wheeling speed is
@@ -508,7 +511,9 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
                                cases.locked, cases.low, cases.high)
     engine_tables, bounds = {}, {}
     if surrogate and model.kind.size:
-        for j in np.flatnonzero(free_wheels[0] == FREE_WHEEL_OK):  # a case without a free-wheeling speed does not run
+        runs = np.bincount(cases.which, minlength=cases.first.size)
+        # a case without a free-wheeling speed does not run; one with too few rows would not pay its build
+        for j in np.flatnonzero((free_wheels[0] == FREE_WHEEL_OK) & (runs >= min_case_runs)):
             row = cases.first[j]
             case = case_model(model, cases.tables[j], cases.dc[j], float(temperature[row]), float(speeds[row]),
                               float(engines[row]), float(cases.locked[j]))

@@ -27,7 +27,7 @@ from dctsync.reflection import RPM, NoEquilibriumError, build_drag_model, solve_
 from dctsync.shift import metrics_table
 from dctsync.sweep import batch, store
 from dctsync.sweep.store import chunk_files, chunk_path, load_results, read_chunk, write_chunk  # noqa: F401
-from dctsync.surrogate import should_use_surrogate
+from dctsync.surrogate import BREAK_EVEN_USES, should_use_surrogate
 from dctsync.sweep.study import OPERATING_POINTS, SCALAR_FACTORS, Study, StudyError, load_study
 from dctsync.thermal import thermal_metrics
 from dctsync.transmission import Transmission, TransmissionError
@@ -135,8 +135,10 @@ def uses_drag_surrogate(study: Study) -> bool:
 
     ``"auto"`` applies the rent-or-buy rule of :func:`dctsync.shift.simulate_shift`
     (:func:`dctsync.surrogate.should_use_surrogate`) to :func:`runs_per_drag_case`, known before
-    anything runs: a build costs about :data:`dctsync.surrogate.BREAK_EVEN_USES` exact runs. The
-    choice depends on the study alone, so the table stays the same whatever the chunks and workers.
+    anything runs: a build costs about :data:`dctsync.surrogate.BREAK_EVEN_USES` exact runs. Under
+    ``"auto"`` a case is then built only where a chunk holds that many of its runs
+    (:func:`compute_chunk`). Both depend on the study alone (its chunk size included), so the table is
+    the same whatever the workers and however the run is interrupted and resumed.
     """
     if study.design.drag_surrogate != "auto":
         return study.design.drag_surrogate == "on"
@@ -241,6 +243,9 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     thermal_limit = np.full(n, "", dtype=object)
     bound = np.full(n, np.nan)  # the drag surrogate's stated error [N m]; NaN: the exact drag
     surrogate = uses_drag_surrogate(study)
+    # "auto" builds only for a case that holds enough of this chunk's runs to pay (a grid cell cut by a
+    # chunk boundary may leave a few in one chunk); "on" for every case
+    min_case_runs = BREAK_EVEN_USES if study.design.drag_surrogate == "auto" else 1
 
     # Transmission variants: one per distinct tuple of the slow fields' values.
     variants: dict[tuple, Transmission | str] = {(): base}
@@ -280,7 +285,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         model = build_drag_model(transmission, target, engaged, float(sleeve_speed[0]), float(temperatures[0]))
         kinematics = batch.group_kinematics(transmission, model, sleeve_speed)
         P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides)
-        group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate)
+        group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate,
+                                     min_case_runs)
         status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
         bound[rows] = group.drag_surrogate_bound_nm
         ran = status == batch.FREE_WHEEL_OK
