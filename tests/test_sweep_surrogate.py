@@ -187,5 +187,8 @@ def test_a_folder_written_before_the_option_resumes(tmp_path):
     assert summary["complete"] and summary["chunks_run"] == study.n_chunks - 1
     table = load_results(out)
     assert len(table) == study.n_runs
-    assert table["drag_surrogate_bound_nm"].iloc[:study.chunk_size].isna().all()
-    assert table["drag_surrogate_bound_nm"].iloc[study.chunk_size:].notna().all()
+    bound = table["drag_surrogate_bound_nm"].to_numpy()
+    assert np.isnan(bound[:study.chunk_size]).all()
+    # the later chunks on the surrogate, but for the cells they cut short (4 runs of a cell in chunk 1)
+    assert np.isnan(bound[20:24]).all() and np.isnan(bound[36:40]).all()
+    assert (bound[24:36] > 0.0).all() and (bound[40:] > 0.0).all()
