@@ -62,7 +62,7 @@ def tables():
 
 # What the engine owes this (measured worst on these 50 runs at its rtol 1e-10, with the gear speed's
 # step error measured against the slip and the angle's against its turn in the phase: slip at dog contact
-# 7.0e-8, lock energy 4.0e-8, slip at lock 2.9e-8, everything else below 2e-8). Speed matching
+# 2.9e-8, lock energy 2.7e-8, slip at lock 2.0e-8, everything else below 1.4e-8). Speed matching
 # (phase III) is a quadrature in the gear's speed (engine.quadrature), exact to rounding at both
 # tolerances; at rtol 1e-9 the slips after unblocking missed the target (3.3e-7).
 
