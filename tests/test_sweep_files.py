@@ -234,7 +234,9 @@ def test_two_sweeps_started_together_into_one_folder_run_once(tmp_path, study_fi
 
 
 def test_sigterm_ends_a_sweep_releasing_the_lock_and_resume_completes_it(capsys, tmp_path, study_file):
-    study_file.write_text(STUDY.replace("samples = 6", "samples = 200").replace("chunk_size = 5", "chunk_size = 10"))
+    # 400 chunks: seconds of work even on a warm cache, so the signal comes while chunks remain (the manifest,
+    # which the test watches, is rewritten at most once a second; 40 chunks once ran out within that second)
+    study_file.write_text(STUDY.replace("samples = 6", "samples = 2000").replace("chunk_size = 5", "chunk_size = 10"))
     out = tmp_path / "runs"
     sweep = subprocess.Popen([sys.executable, "-m", "dctsync.cli", "sweep", str(study_file), "--out", str(out),
                               "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -246,7 +248,7 @@ def test_sigterm_ends_a_sweep_releasing_the_lock_and_resume_completes_it(capsys,
             if manifest.exists() and json.loads(manifest.read_text())["chunks"]:
                 break
             time.sleep(0.05)
-        assert sweep.poll() is None, "the sweep ended before its first chunk was recorded"
+        assert sweep.poll() is None and not json.loads(manifest.read_text())["complete"], "the sweep ran to its end"
         sweep.send_signal(signal.SIGTERM)
         _, err = sweep.communicate(timeout=120)
     finally:
@@ -255,11 +257,11 @@ def test_sigterm_ends_a_sweep_releasing_the_lock_and_resume_completes_it(capsys,
             sweep.wait()
     assert sweep.returncode == 143 and "--resume" in err
     manifest = json.loads((out / "manifest.json").read_text())
-    assert 0 < manifest["chunks_done"] < 40 and not manifest["complete"]
+    assert 0 < manifest["chunks_done"] < 400 and not manifest["complete"]
     code, _, err = cli(capsys, "sweep", study_file, "--out", out, "--resume", "--workers", "1")
     assert code == 0, err
     results = load_results(out)
-    assert results["sample"].tolist() == list(range(400))
+    assert results["sample"].tolist() == list(range(4000))
 
 
 # ----------------------------------------------------------------------------- size
