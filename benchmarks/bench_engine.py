@@ -26,7 +26,8 @@ sweep pipeline at the study's rtol and at rtol 1e-12 and prints the outcomes tha
 relative difference of every metric (the issue's accuracy target: 1e-7 over at least 1,000 samples;
 ``tests/test_engine_accuracy.py`` is its CI-sized version).
 
-    python benchmarks/bench_engine.py [--repeats 200] [--rounds 5] [--study-chunks 4] [--accuracy-samples 0]
+    python benchmarks/bench_engine.py [--repeats 200] [--rounds 5] [--study-chunks 4] [--study-passes 1]
+                                      [--accuracy-samples 0]
 """
 
 from __future__ import annotations
@@ -109,8 +110,9 @@ def shift_figures(repeats: int, rounds: int) -> dict:
     return figures
 
 
-def study_figures(chunks: int) -> dict:
-    """CPU per run of ``chunks`` chunks spread over the example study (every shift and temperature)."""
+def study_figures(chunks: int, passes: int = 1) -> dict:
+    """CPU per run of ``chunks`` chunks spread over the example study (every shift and temperature), each
+    the best of ``passes`` computations (10 chunks: one per shift)."""
     from dctsync.sweep import load_study, runner
 
     study = load_study(resources.files("dctsync") / "data" / "example_study.toml")
@@ -119,14 +121,17 @@ def study_figures(chunks: int) -> dict:
     picks = np.unique(np.linspace(0, n_chunks - 1, chunks).astype(int))
     runner.warm()
     runner.compute_chunk(job, int(picks[0]))  # warm-up (caches, imports)
-    start = time.process_time()
-    runs, outcomes = 0, {}
+    runs, outcomes, cpu = 0, {}, 0.0
     for index in picks:
-        table = runner.compute_chunk(job, int(index))
+        best = np.inf
+        for _ in range(passes):
+            start = time.process_time()
+            table = runner.compute_chunk(job, int(index))
+            best = min(best, time.process_time() - start)
+        cpu += best
         runs += len(table)
         for name, count in table["outcome"].value_counts().items():
             outcomes[name] = outcomes.get(name, 0) + int(count)
-    cpu = time.process_time() - start
     return {"runs": runs, "chunks": len(picks), "n_runs": study.n_runs, "cpu_per_run_us": cpu / runs * 1e6,
             "outcomes": outcomes}
 
@@ -159,6 +164,7 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=200, help="calls per round of the compiled figures")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--study-chunks", type=int, default=4, help="chunks of the example study (0: skip)")
+    parser.add_argument("--study-passes", type=int, default=1, help="computations of each study chunk; the best counts")
     parser.add_argument("--accuracy-samples", type=int, default=0,
                         help="example-study samples compared with an rtol 1e-12 solution (0: skip)")
     args = parser.parse_args(argv)
@@ -187,9 +193,10 @@ def main(argv=None):
     print(f"  ratio reference RK45 rtol {rtol:g} / simulate_shift with the surrogate "
           f"{f['rk45_us'] / f['shift_surrogate_us']:7.1f}x   (the reference on the exact drag)")
     if args.study_chunks:
-        s = study_figures(args.study_chunks)
+        s = study_figures(args.study_chunks, args.study_passes)
         outcomes = ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items()))
-        print(f"example study, {s['chunks']} chunks spread over its {s['n_runs']:,} runs ({s['runs']:,} runs; {outcomes}):")
+        print(f"example study, {s['chunks']} chunks spread over its {s['n_runs']:,} runs ({s['runs']:,} runs; {outcomes}; "
+              f"best of {args.study_passes} per chunk):")
         print(f"  {s['cpu_per_run_us']:.0f} µs CPU per run ({kernel}, summary only) -> "
               f"{2e6 / s['cpu_per_run_us']:,.0f} engagements/s on 2 cores (CPU-bound, one process per core)")
     if args.accuracy_samples:
