@@ -75,7 +75,9 @@ CONE_ANGLE_POINTS = 2
 #: The force of the "what fails with less force" check, as a share of the sized force.
 LESS_FORCE = 0.99
 #: Most verifications of :func:`size`; between two, the synchronisers that failed are sized again beside the others.
-MAX_PASSES = 4
+#: The cold unloaded cone films couple the synchronisers (a larger cone drags more on its neighbours' shifts):
+#: the bundled spec needs six since the open clutch no longer floods its gaps (issue 20).
+MAX_PASSES = 10
 
 
 # ----------------------------------------------------------------------------- closed forms

@@ -430,7 +430,8 @@ def _clutch_leads_relative(ev: Evidence) -> Measure:
     d = ev.down
     means = d["means"]
     first = d["largest_relative"] == "open_clutch"
-    return Measure(f"{COMPONENT_LABELS[d['largest_relative']]}: {abs(means['open_clutch']):.3f} N m vs concentric shafts "
+    leader = "" if first else f"{COMPONENT_LABELS[d['largest_relative']]} lead; "
+    return Measure(f"{leader}open clutch {abs(means['open_clutch']):.3f} N m vs concentric shafts "
                    f"{abs(means['concentric_shafts']):.4f}, inter-shaft bearings {abs(means['intershaft_bearings']):.3f} N m",
                    "agrees" if first else "differs")
 
