@@ -5,9 +5,4 @@ reflection to the synchroniser of a target gear (:mod:`dctsync.transmission`, :m
 and the engagement simulation (:mod:`dctsync.shift`).
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("dctsync")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
+from dctsync._version import __version__

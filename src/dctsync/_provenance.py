@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import datetime
 import hashlib
-import subprocess
 from pathlib import Path
 
 import dctsync
+from dctsync._version import source_commit
 
 #: The bundled reference transmission (hashed like any input file when a report uses it).
 REFERENCE_FILE = Path(dctsync.__file__).parent / "data" / "reference_transmission.toml"
@@ -18,17 +18,8 @@ PAPER_CITATION = ("P. D. Walker and N. Zhang, “Simulation of drag affecting sy
 
 
 def git_commit() -> str:
-    """The commit of the source tree dctsync runs from (with ``+changes`` when it has edits), or "unknown"."""
-    folder = Path(dctsync.__file__).parent
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True, timeout=10)
-        if commit.returncode != 0:
-            return "unknown"
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=folder, capture_output=True, text=True,
-                               timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return commit.stdout.strip() + ("+changes" if dirty.returncode == 0 and dirty.stdout.strip() else "")
+    """The commit dctsync comes from (full hash, ``-dirty`` after uncommitted changes), or "unknown"."""
+    return source_commit() or "unknown"
 
 
 def sha256_of(path) -> str:

@@ -76,7 +76,9 @@ class BadInput(Exception):
 
 def _version(value: bool):
     if value:
-        console.print(f"dctsync {dctsync.__version__}")
+        from dctsync._version import version_line
+
+        console.print(version_line())
         raise typer.Exit()
 
 
