@@ -19,7 +19,7 @@ import dctsync  # noqa: E402
 project = "dctsync"
 author = "dctsync developers"
 copyright = "dctsync developers, BSD-3-Clause"
-release = version = dctsync.__version__
+release = version = dctsync.__version__  # src/dctsync/_version.py, the one place that holds it
 
 extensions = ["sphinx.ext.autodoc", "numpydoc", "myst_parser", "sphinx.ext.mathjax"]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -35,6 +35,9 @@ numpydoc_show_class_members = False
 numpydoc_xref_param_type = False
 numpydoc_validation_checks: set[str] = set()
 myst_heading_anchors = 3
+#: ``{{ release }}`` in a page is the version this site documents (the index page's title).
+myst_enable_extensions = ["substitution"]
+myst_substitutions = {"release": release}
 # Unreferenced numpydoc citations (a References section the text does not cite by [n]) and a JSON
 # example abbreviated with "…" are fine; everything else fails the build.
 suppress_warnings = ["myst.header", "ref.citation", "misc.highlighting_failure"]
