@@ -52,3 +52,13 @@ def test_the_api_reference_documents_the_public_entries(site):
                  "force_for_speed_matching"):
         assert name in text, name
     assert "target_speed_rpm" in text
+
+
+def test_the_site_shows_the_version_and_the_changelog(site):
+    import dctsync
+
+    index = (site / "index.html").read_text(encoding="utf-8")
+    assert f"<h1>dctsync {dctsync.__version__}" in index
+    assert f'<p class="title logo__title">dctsync {dctsync.__version__}</p>' in index  # the navbar, on every page
+    changelog = _text(site / "changelog.html")
+    assert f"[{dctsync.__version__}] - " in changelog and "Keep a Changelog" in changelog
