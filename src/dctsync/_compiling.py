@@ -79,7 +79,7 @@ def _warm(kind: str) -> None:
     from dctsync.transmission import reference_transmission
 
     if kind == "batch":
-        from dctsync.sweep.runner import warm
+        from dctsync.sweep.chunk import warm
 
         warm()
     elif kind == "sizing":

@@ -32,40 +32,40 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from dctsync import _validation as check
-from dctsync import synchroniser as torques
-from dctsync._units import with_units
-from dctsync.engine import model as hybrid
 from dctsync.reflection import (
     RPM,
-    NoEquilibriumError,
     build_drag_model,
-    solve_free_wheel,
 )
-from dctsync.shift import METRIC_NAMES, RTOL, metrics_table, simulate_shift
-from dctsync.sweep import batch
+from dctsync.shift import simulate_shift
+from dctsync.design.evaluation import (  # noqa: F401  (re-exported: evaluating designs was here)
+    COLD_TEMPERATURE_C,
+    DEFAULT_OUTPUT_SPEED_RPM,
+    DEFAULT_TEMPERATURES_C,
+    FALLBACK_POWER_LIMIT_W_MM2,
+    FALLBACK_WORK_LIMIT_J_MM2,
+    GEOMETRY,
+    MAX_CONSTANT_DRAG_NM,
+    REQUIREMENTS,
+    VARIABLES,
+    Requirements,
+    _check_output_speed,
+    blocking_margin,
+    chamfer_angle_for_margin,
+    check_drag,
+    default_temperatures,
+    design_frame,
+    evaluate,
+    judge,
+    resisting_drag,
+)
 from dctsync.transmission import Transmission, TransmissionError
 
-#: Geometry of the target synchroniser a design may change (fields of ``gears.N.synchroniser``).
-GEOMETRY = ("n_cones", "mean_cone_diameter_mm", "cone_angle_deg", "chamfer_angle_deg")
-#: Every design variable: the actuator force and the geometry.
-VARIABLES = ("sleeve_force_n", *GEOMETRY)
-#: Requirements, in the order a failed design is labelled by (the first that fails names it).
-REQUIREMENTS = ("blocking_margin", "engaged", "engagement_time", "specific_friction_work", "mean_friction_power")
-#: Sleeve (output shaft) speed of every shift when the caller names none [rpm] (simulate_shift's default).
-DEFAULT_OUTPUT_SPEED_RPM = 1500.0
-#: Temperatures of a sizing when the caller names none [°C]; -20 °C is added where the fluid was fitted.
-DEFAULT_TEMPERATURES_C = (0.0, 20.0, 40.0, 60.0)
-COLD_TEMPERATURE_C = -20.0
-#: Fallback thermal limits (special brass; Naunheimer et al., Automotive Transmissions, 2nd ed., as
-#: quoted: q = 0.09 J/mm², mean P = 0.45 W/mm²), used when the spec gives none.
-FALLBACK_WORK_LIMIT_J_MM2 = 0.09
-FALLBACK_POWER_LIMIT_W_MM2 = 0.45
 #: Relative width of the final force bracket, and width of the final diameter bracket [mm].
 FORCE_TOLERANCE = 0.002
 DIAMETER_TOLERANCE_MM = 0.05
@@ -76,333 +76,6 @@ CONE_ANGLE_POINTS = 2
 LESS_FORCE = 0.99
 #: Most verifications of :func:`size`; between two, the synchronisers that failed are sized again beside the others.
 MAX_PASSES = 4
-
-
-# ----------------------------------------------------------------------------- closed forms
-
-
-def blocking_margin(n_cones, cone_friction, mean_cone_diameter_mm, cone_angle_deg, chamfer_pitch_diameter_mm,
-                    chamfer_friction, chamfer_angle_deg):
-    """Blocking margin ``T_C / T_I`` of a synchroniser, paper eq 16 (the ring blocks while it exceeds 1).
-
-    Both torques are proportional to the sleeve force (eqs 19, 20), so the ratio is a property of
-    the geometry alone: ``n mu_C R_C / sin(psi)`` over ``r_I (1 - mu_I tan(zeta)) / (mu_I + tan(zeta))``,
-    evaluated with :func:`dctsync.synchroniser.cone_torque` and
-    :func:`dctsync.synchroniser.index_torque` at unit force. A self-locking chamfer (``T_I <= 0``)
-    has an infinite margin.
-
-    Parameters
-    ----------
-    n_cones : array_like
-        Number of cones [-].
-    cone_friction : float
-        Dynamic cone friction coefficient [-].
-    mean_cone_diameter_mm, chamfer_pitch_diameter_mm : array_like
-        Mean cone diameter and blocking-chamfer pitch diameter [mm].
-    chamfer_friction : float
-        Chamfer friction coefficient [-].
-    cone_angle_deg, chamfer_angle_deg : array_like
-        Cone half angle and chamfer angle from the shaft axis [deg].
-
-    Returns
-    -------
-    numpy.ndarray
-        ``T_C / T_I`` [-].
-    """
-    n, d, psi, r_chamfer, zeta = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (
-        n_cones, mean_cone_diameter_mm, cone_angle_deg, chamfer_pitch_diameter_mm, chamfer_angle_deg)))
-    cone = np.array([torques.cone_torque(1.0, ni, cone_friction, di / 2000.0, math.radians(pi))
-                     for ni, di, pi in zip(n.ravel(), d.ravel(), psi.ravel())])
-    index = np.array([torques.index_torque(1.0, ri / 2000.0, chamfer_friction, math.radians(zi))
-                      for ri, zi in zip(r_chamfer.ravel(), zeta.ravel())])
-    with np.errstate(divide="ignore"):
-        return np.where(index > 0.0, cone / np.where(index > 0.0, index, 1.0), np.inf).reshape(n.shape)
-
-
-def chamfer_angle_for_margin(margin, n_cones, cone_friction, mean_cone_diameter_mm, cone_angle_deg,
-                             chamfer_pitch_diameter_mm, chamfer_friction):
-    """Smallest chamfer angle from the axis [deg] whose blocking margin ``T_C / T_I`` is ``margin``.
-
-    Inverts eq 16: with ``c = T_C / (margin F r_I)``, ``(1 - mu t) / (mu + t) = c`` gives
-    ``t = tan(zeta) = (1 - c mu) / (c + mu)``; ``T_I`` falls as ``zeta`` grows, so every steeper
-    chamfer blocks with more margin. Where ``c mu >= 1`` every chamfer blocks (0 is returned).
-
-    Parameters
-    ----------
-    margin : float
-        Required ``T_C / T_I`` [-], at least 1.
-    n_cones, cone_friction, mean_cone_diameter_mm, cone_angle_deg, chamfer_pitch_diameter_mm, chamfer_friction
-        As :func:`blocking_margin`.
-
-    Returns
-    -------
-    numpy.ndarray
-        Chamfer angle [deg].
-    """
-    n, d, psi, r_chamfer = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (
-        n_cones, mean_cone_diameter_mm, cone_angle_deg, chamfer_pitch_diameter_mm)))
-    c = n * cone_friction * (d / r_chamfer) / np.sin(np.radians(psi)) / margin
-    tangent = (1.0 - c * chamfer_friction) / (c + chamfer_friction)
-    return np.degrees(np.arctan(np.maximum(tangent, 0.0)))
-
-
-# ----------------------------------------------------------------------------- one call, many designs
-
-
-_VARIANTS: dict = {}
-_MODELS: dict = {}
-_CACHE_SIZE = 4096
-
-
-def _variant(transmission: Transmission, target: int, geometry: tuple) -> Transmission:
-    """``transmission`` with the target's synchroniser geometry replaced (validated once, cached)."""
-    key = (id(transmission), target, geometry)
-    entry = _VARIANTS.get(key)
-    if entry is not None and entry[0] is transmission:
-        return entry[1]
-    index = next(k for k, gear in enumerate(transmission.gears) if gear.number == target)
-    values = {f"gears.{index}.synchroniser.{name}": (int(round(value)) if name == "n_cones" else float(value))
-              for name, value in zip(GEOMETRY, geometry)}
-    variant = transmission.with_values(values)
-    if len(_VARIANTS) > _CACHE_SIZE:
-        _VARIANTS.clear()
-    _VARIANTS[key] = (transmission, variant)
-    return variant
-
-
-def _model(variant: Transmission, target: int, engaged: int, sleeve_speed: float, temperature_c: float):
-    """The drag model of a variant (its target cone film is the only row a design changes), cached."""
-    sync = variant.gear(target).synchroniser
-    key = (id(variant), target, engaged, sleeve_speed, temperature_c, sync.n_cones, sync.mean_cone_diameter_mm)
-    entry = _MODELS.get(key)
-    if entry is not None and entry[0] is variant:
-        return entry[1]
-    model = build_drag_model(variant, target, engaged, sleeve_speed, temperature_c)
-    if len(_MODELS) > _CACHE_SIZE:
-        _MODELS.clear()
-    _MODELS[key] = (variant, model)
-    return model
-
-
-def design_frame(transmission: Transmission, target: int, designs) -> pd.DataFrame:
-    """``designs`` with every column of :data:`VARIABLES`, missing ones from the transmission.
-
-    Raises ``ValueError`` for a column that is no design variable.
-    """
-    frame = pd.DataFrame(designs).reset_index(drop=True)
-    unknown = [name for name in frame.columns if name not in VARIABLES]
-    if unknown:
-        raise ValueError(f"designs.{unknown[0]}: not a design variable; choose from {', '.join(VARIABLES)}")
-    sync = transmission.gear(target).synchroniser
-    for name in VARIABLES:
-        if name not in frame.columns:
-            frame[name] = float(transmission.actuator.sleeve_force_n if name == "sleeve_force_n" else getattr(sync, name))
-    try:
-        frame = frame[list(VARIABLES)].astype(float)
-    except (TypeError, ValueError):
-        raise ValueError(f"designs: every value must be a number ({', '.join(VARIABLES)})") from None
-    if not np.all(frame["n_cones"] == np.round(frame["n_cones"])):
-        raise ValueError("designs.n_cones: must be whole numbers")
-    from dctsync.shift import check_sleeve_force
-
-    for force in np.unique(frame["sleeve_force_n"].to_numpy()):  # the geometry is checked by the transmission
-        check_sleeve_force(force, "designs.sleeve_force_n")
-    return frame
-
-
-#: A constant design drag [N m] a sizing may take instead of the drag model: above 0 and at most this.
-MAX_CONSTANT_DRAG_NM = 1000.0
-
-
-def check_drag(drag, name: str = "drag"):
-    """``"model"``, or a constant drag greater than 0 and at most :data:`MAX_CONSTANT_DRAG_NM` [N m] as a float."""
-    if isinstance(drag, str) and drag == "model":
-        return drag
-    allowed = f"greater than 0 and at most {MAX_CONSTANT_DRAG_NM:g} N m"
-    if isinstance(drag, str):
-        raise ValueError(f"{name} = {check.echo(drag)}: must be 'model' or a constant drag {allowed}")
-    value = check.one_number(name, drag, f"a finite number {allowed}")
-    if not 0.0 < value <= MAX_CONSTANT_DRAG_NM:
-        raise ValueError(f"{name} = {value:g}: must be {allowed}")
-    return value
-
-
-def _check_output_speed(value, name: str = "output_speed_rpm") -> float:
-    """A sleeve speed [rpm] a shift may run at (:data:`dctsync.operating.OUTPUT_SPEED_RANGE_RPM`)."""
-    from dctsync.operating import OUTPUT_SPEED_RANGE_RPM
-
-    low, high = OUTPUT_SPEED_RANGE_RPM
-    number = check.one_number(name, value, f"a finite number between {low:g} and {high:g} rpm")
-    if not low <= number <= high:
-        raise ValueError(f"{name} = {number:g}: must be between {low:g} and {high:g} rpm")
-    return number
-
-
-def resisting_drag(model, magnitude_nm: float) -> float:
-    """A constant drag of ``magnitude_nm`` signed to resist synchronisation (the classical design case) [N m].
-
-    Positive accelerates the idler (``simulate_shift(drag=...)``); the target turns from its
-    free-wheeling speed toward the sleeve's, and the design drag pulls the other way.
-    """
-    try:
-        start = solve_free_wheel(model)
-    except NoEquilibriumError:
-        start = model.locked_speed
-    return -math.copysign(float(magnitude_nm), model.sleeve_speed - start)
-
-
-def evaluate(transmission: Transmission, shift: str, temperature_c: float, designs, *,
-             output_speed_rpm: float = DEFAULT_OUTPUT_SPEED_RPM, drag="model", time_limit_s: float = 0.5,
-             dog_alignment: float = 0.5, rtol: float = RTOL["compiled"]) -> pd.DataFrame:
-    """Engage a vector of designs for one shift and temperature in one call of the batch kernel.
-
-    Each row of ``designs`` is a design of the *target* synchroniser and the actuator (columns of
-    :data:`VARIABLES`; a missing column keeps the transmission's value). The drag table of each
-    distinct cone (``n_cones``, ``mean_cone_diameter_mm``: its unloaded film drags) is built by
-    :func:`dctsync.reflection.build_drag_model`, the engine parameters by
-    :func:`dctsync.sweep.batch.parameter_matrix` and the runs by :func:`dctsync.sweep.batch.run_group`
-    (the numba loop of the sweeps); the metrics are those of :func:`dctsync.shift.simulate_shift`.
-
-    Parameters
-    ----------
-    transmission : Transmission
-    shift : str
-        ``"FROM-TO"``.
-    temperature_c : float
-        Oil temperature [°C].
-    designs : pandas.DataFrame or dict of arrays
-        One design per row.
-    output_speed_rpm : float
-        Sleeve (output shaft) speed [rpm].
-    drag : "model" or float
-        The component drag model, or the magnitude of a constant drag that resists synchronisation
-        [N m] (:func:`resisting_drag`; 2 N m is the classical design value).
-    time_limit_s, dog_alignment, rtol
-        As :func:`dctsync.shift.simulate_shift`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        The design columns, ``cone_area_mm2``, ``blocking_margin`` (``T_C / T_I``), ``outcome``,
-        ``reason`` and every metric of :data:`dctsync.shift.METRIC_NAMES`, one row per design.
-    """
-    engaged, target = transmission.shift_pair(shift)
-    temperature_c = transmission.check_temperature(temperature_c, one=True)
-    output_speed_rpm = _check_output_speed(output_speed_rpm)
-    drag = check_drag(drag)
-    from dctsync.shift import _within, check_dog_alignment
-
-    time_limit_s = _within("time_limit_s", time_limit_s, 1e-3, 10.0, "s")
-    dog_alignment = check_dog_alignment(dog_alignment)
-    rtol = _within("rtol", rtol, 1e-12, 1e-3, "")
-    frame = design_frame(transmission, target, designs)
-    n = len(frame)
-    sleeve_speed = float(output_speed_rpm) * RPM
-    geometry = frame[list(GEOMETRY)].to_numpy()
-    keys, inverse = np.unique(geometry, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    variants = [_variant(transmission, target, tuple(float(v) for v in key)) for key in keys]
-    models = [_model(variant, target, engaged, sleeve_speed, temperature_c) for variant in variants]
-    first = models[0]
-    # the folded drag tables (the engine's: its clutch film in time, its terms), one per design
-    params = np.ascontiguousarray(np.stack([models[j].table for j in inverse]))
-    overrides = {("synchroniser", name): frame[name].to_numpy() for name in GEOMETRY}
-    P = batch.parameter_matrix(transmission, target, sleeve_speed, frame["sleeve_force_n"].to_numpy(),
-                               np.full(n, float(dog_alignment)), float(time_limit_s), overrides)
-    if drag != "model":
-        P[:, hybrid.P_CONSTANT_FLAG] = 1.0
-        P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(first, float(drag))
-    low, high = first.equilibrium_bracket() if first.kind.size else (0.0, 0.0)
-    status, initial, outcome, C, y = batch.run_group(np.ascontiguousarray(P), params, first.kind, first.dk, first.dc,
-                                                     first.on_idler, first.target_cone, float(first.locked_speed),
-                                                     float(low), float(high), float(rtol))
-    table = {name: np.full(n, np.nan) for name in METRIC_NAMES}
-    area = np.array([variants[j].gear(target).synchroniser.cone_area_mm2 for j in inverse])
-    for j in range(len(keys)):
-        rows = np.flatnonzero((inverse == j) & (status == batch.FREE_WHEEL_OK))
-        if rows.size:
-            values = metrics_table(models[j], area[rows[0]], P[rows], C[rows], y[rows], outcome[rows])
-            for name in METRIC_NAMES:
-                table[name][rows] = values[name]
-    ran = status == batch.FREE_WHEEL_OK
-    columns = {name: frame[name].to_numpy() for name in VARIABLES}
-    columns["cone_area_mm2"] = area
-    columns["blocking_margin"] = P[:, hybrid.P_CONE] / P[:, hybrid.P_INDEX]
-    columns["outcome"] = np.array([hybrid.OUTCOMES[int(c)] if ok else "error" for c, ok in zip(outcome, ran)], dtype=object)
-    columns["reason"] = np.array([hybrid.REASONS[int(r)] if ok else "no free-wheeling speed: the drags have no balance"
-                                  for r, ok in zip(np.nan_to_num(C[:, hybrid.C_REASON]), ran)], dtype=object)
-    columns.update({name: values for name, values in table.items() if name not in columns})
-    return with_units(pd.DataFrame(columns))
-
-
-# ----------------------------------------------------------------------------- requirements
-
-
-@dataclass(frozen=True)
-class Requirements:
-    """What every shift at every temperature must meet.
-
-    ``engagement_time_limit_s`` applies to every shift unless ``time_limits_s`` names the shift
-    (``{"2-1": 0.15}``); ``time_metric`` is ``"engagement_time_s"`` (sleeve fully engaged) or
-    ``"speed_matching_time_s"``. The thermal limits are on the specific friction work
-    ``W / A`` [J/mm²] and the mean specific friction power ``W / (A t_s)`` [W/mm²].
-    """
-
-    engagement_time_limit_s: float = 0.1
-    time_limits_s: dict = field(default_factory=dict)
-    min_blocking_margin: float = 1.1
-    specific_friction_work_limit_j_mm2: float | None = None
-    mean_friction_power_limit_w_mm2: float | None = None
-    time_metric: str = "engagement_time_s"
-
-    def time_limit(self, shift: str) -> float:
-        return float(self.time_limits_s.get(shift, self.engagement_time_limit_s))
-
-    def thermal_limits(self, synchroniser) -> tuple[float, float]:
-        """``(work [J/mm²], mean power [W/mm²])``: the given limits, else those of the synchroniser's cone material.
-
-        The material's are :func:`dctsync.thermal.cone_material`'s (the limits ``thermal_limit_exceeded``
-        judges); a transmission without a material takes brass's (:data:`FALLBACK_WORK_LIMIT_J_MM2`).
-        """
-        work, power = FALLBACK_WORK_LIMIT_J_MM2, FALLBACK_POWER_LIMIT_W_MM2
-        material = getattr(synchroniser, "cone_material", None)
-        if material is not None:
-            from dctsync import thermal
-
-            row = thermal.cone_material(material)
-            work, power = row.specific_friction_work_limit_j_mm2, row.friction_power_limit_w_mm2
-        return (float(self.specific_friction_work_limit_j_mm2 if self.specific_friction_work_limit_j_mm2 is not None else work),
-                float(self.mean_friction_power_limit_w_mm2 if self.mean_friction_power_limit_w_mm2 is not None else power))
-
-
-def judge(results: pd.DataFrame, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> pd.DataFrame:
-    """Each requirement's margin (``(limit - value) / limit``; negative fails) and the first that fails.
-
-    ``thermal_limits`` are the work [J/mm²] and mean power [W/mm²] limits of the synchroniser
-    (:meth:`Requirements.thermal_limits`).
-
-    Columns ``margin_<requirement>`` for :data:`REQUIREMENTS` (``engaged``: 0 or -inf) and ``failed``
-    (the first failing requirement, ``""`` when the design meets all).
-    """
-    time_value = results[requirements.time_metric].to_numpy(float)
-    limit = requirements.time_limit(shift)
-    engaged = (results["outcome"] == "engaged").to_numpy()
-    power = np.nan_to_num(results["mean_friction_power_w_mm2"].to_numpy(float), nan=0.0)
-    work_limit, power_limit = thermal_limits
-    margins = {
-        "blocking_margin": (results["blocking_margin"].to_numpy(float) - requirements.min_blocking_margin)
-        / requirements.min_blocking_margin,
-        "engaged": np.where(engaged, 0.0, -np.inf),
-        "engagement_time": np.where(np.isfinite(time_value), (limit - time_value) / limit, -np.inf),
-        "specific_friction_work": (work_limit - results["specific_friction_work_j_mm2"].to_numpy(float)) / work_limit,
-        "mean_friction_power": (power_limit - power) / power_limit,
-    }
-    out = pd.DataFrame({f"margin_{name}": values for name, values in margins.items()})
-    failed = np.full(len(results), "", dtype=object)
-    for name in reversed(REQUIREMENTS):
-        failed = np.where(~(margins[name] >= 0.0), name, failed)
-    out["failed"] = failed
-    return out
 
 
 # ----------------------------------------------------------------------------- the search
@@ -606,13 +279,6 @@ def _least_area(transmission, problem, sync, requirements, force, drag, time_lim
 
 def _area(geometry: np.ndarray, half_generatrix_mm: float) -> np.ndarray:
     return geometry[:, 0] * math.pi * geometry[:, 1] * 2.0 * half_generatrix_mm
-
-
-def default_temperatures(transmission: Transmission) -> list[float]:
-    """0, 20, 40 and 60 °C, and -20 °C first where the fluid table was fitted down to it (else it extrapolates)."""
-    low, high = transmission.fluid_model.fitted_range_c
-    cold = [COLD_TEMPERATURE_C] if low <= COLD_TEMPERATURE_C <= high else []
-    return cold + [t for t in DEFAULT_TEMPERATURES_C if transmission.fluid.valid_range_c[0] <= t <= transmission.fluid.valid_range_c[1]]
 
 
 def _check_size_arguments(transmission, shifts, temperatures_c, requirements, variables, drag, output_speed_rpm,

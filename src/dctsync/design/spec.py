@@ -23,7 +23,7 @@ from dctsync._config import (
     quantity,
     read_toml,
 )
-from dctsync.design.sizing import (
+from dctsync.design.evaluation import (
     DEFAULT_OUTPUT_SPEED_RPM,
     GEOMETRY,
     Requirements,

@@ -167,7 +167,7 @@ def provenance_section(info: dict) -> str:
 def key_findings(evidence, rows) -> list[str]:
     """The report's key findings, each a sentence computed from the results (no number is written by hand)."""
     from dctsync.studies.claims import DOWNSHIFT, STUDY_TEMPERATURE_C, case_key
-    from dctsync.studies.reproduce import FIGURE_VARIANT, TEMPERATURES_C, VARIANTS, tally_text
+    from dctsync.studies.comparison import FIGURE_VARIANT, TEMPERATURES_C, VARIANTS, tally_text
 
     findings = []
     for variant in VARIANTS:
@@ -212,7 +212,7 @@ def _figures_section(figures) -> str:
 
 
 def _comparison_section(rows, sensitivity_note: str) -> str:
-    from dctsync.studies.reproduce import VARIANTS, ours_text, reason_text, verdict_label
+    from dctsync.studies.comparison import VARIANTS, ours_text, reason_text, verdict_label
 
     parts = ['<h2 id="comparison">The paper\'s results beside ours, both variants</h2>',
              "<p>Verdicts: <i>agrees</i>, <i>partly</i>, <i>differs</i>; <i>calibrated</i> marks the result the sleeve "
@@ -240,7 +240,7 @@ TALLY_COLUMNS = ("agrees", "partly", "differs", "calibrated", "context", "fragil
 def _finding_section(rows, evidence) -> str:
     """The report's lead: the tally per variant and the rows whose verdict changes between them."""
     from dctsync.studies.claims import D0, engagement_ms
-    from dctsync.studies.reproduce import VARIANTS, tally
+    from dctsync.studies.comparison import VARIANTS, tally
 
     changed = [row for row in rows if row["changes"]]
     parts = ['<h2 id="finding">The finding: the paper\'s conclusions on its own equations and on the corrected physics</h2>',
@@ -279,7 +279,7 @@ def _finding_section(rows, evidence) -> str:
 def _robustness_section(table, sensitivity_note: str) -> str:
     """Per variant: every factor that moves a headline by 1 % or more or changes the ranking; the rest named."""
     from dctsync.studies import sensitivity
-    from dctsync.studies.reproduce import VARIANTS
+    from dctsync.studies.comparison import VARIANTS
 
     parts = ['<h2 id="robustness">Robustness: ±20 % of every assumed parameter</h2>', f"<p>{_text(sensitivity_note)} "
              "Times in ms; <i>not reached</i> where the shift no longer gets there. All rows are in "
@@ -323,7 +323,7 @@ def _time_cell(value) -> str:
 
 
 def _frame_table(frame, columns) -> str:
-    from dctsync.studies.reproduce import shown
+    from dctsync.studies.comparison import shown
 
     parts = ["<table><tr>" + "".join(f"<th>{_text(label)}</th>" for label, _, _ in columns) + "</tr>"]
     for _, row in frame.iterrows():
@@ -397,7 +397,7 @@ def write_report(path, *, evidence, transmission_path, figures, comparison, summ
         once, whole or not at all.
     """
     from dctsync._provenance import PAPER_CITATION, provenance
-    from dctsync.studies.reproduce import FIGURE_VARIANT
+    from dctsync.studies.comparison import FIGURE_VARIANT
 
     info = info or provenance([("transmission", transmission_path)])
     transmission = evidence[FIGURE_VARIANT].transmission
