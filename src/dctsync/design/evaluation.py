@@ -29,7 +29,6 @@ from dctsync.shift import METRIC_NAMES, RTOL, metrics_table
 from dctsync.sweep import batch
 from dctsync.transmission import Transmission
 
-
 #: Geometry of the target synchroniser a design may change (fields of ``gears.N.synchroniser``).
 GEOMETRY = ("n_cones", "mean_cone_diameter_mm", "cone_angle_deg", "chamfer_angle_deg")
 #: Every design variable: the actuator force and the geometry.

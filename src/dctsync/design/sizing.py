@@ -38,11 +38,6 @@ import numpy as np
 import pandas as pd
 
 from dctsync import _validation as check
-from dctsync.reflection import (
-    RPM,
-    build_drag_model,
-)
-from dctsync.shift import simulate_shift
 from dctsync.design.evaluation import (  # noqa: F401  (re-exported: evaluating designs was here)
     COLD_TEMPERATURE_C,
     DEFAULT_OUTPUT_SPEED_RPM,
@@ -64,6 +59,11 @@ from dctsync.design.evaluation import (  # noqa: F401  (re-exported: evaluating 
     judge,
     resisting_drag,
 )
+from dctsync.reflection import (
+    RPM,
+    build_drag_model,
+)
+from dctsync.shift import simulate_shift
 from dctsync.transmission import Transmission, TransmissionError
 
 #: Relative width of the final force bracket, and width of the final diameter bracket [mm].

@@ -15,15 +15,19 @@ import pandas as pd
 
 from dctsync import operating
 from dctsync.engine import model as hybrid
-from dctsync.reflection import RPM, NoEquilibriumError, build_drag_model, solve_free_wheel
+from dctsync.reflection import (
+    RPM,
+    NoEquilibriumError,
+    build_drag_model,
+    solve_free_wheel,
+)
 from dctsync.shift import metrics_table
-from dctsync.sweep import batch
 from dctsync.surrogate import BREAK_EVEN_USES, should_use_surrogate
+from dctsync.sweep import batch
 from dctsync.sweep.study import OPERATING_POINTS, SCALAR_FACTORS, Study
 from dctsync.thermal import thermal_metrics
 from dctsync.transmission import Transmission, TransmissionError
 from dctsync.validity import extrapolated
-
 
 ERROR = "error"
 

@@ -26,8 +26,6 @@ from dctsync import __version__, _compiling
 from dctsync._config import echo
 from dctsync._text import command
 from dctsync.sweep import store
-from dctsync.sweep.store import chunk_files, chunk_path, load_results, read_chunk, write_chunk  # noqa: F401
-from dctsync.sweep.study import Study, StudyError, load_study
 from dctsync.sweep.chunk import (  # noqa: F401  (re-exported: one chunk's names as they were here)
     DRAG_FACTORS,
     ERROR,
@@ -40,8 +38,15 @@ from dctsync.sweep.chunk import (  # noqa: F401  (re-exported: one chunk's names
     uses_drag_surrogate,
     warm,
 )
+from dctsync.sweep.store import (  # noqa: F401
+    chunk_files,
+    chunk_path,
+    load_results,
+    read_chunk,
+    write_chunk,
+)
+from dctsync.sweep.study import Study, StudyError, load_study
 from dctsync.transmission import Transmission
-
 
 # ----------------------------------------------------------------------------- workers
 
@@ -609,7 +614,14 @@ class _Progress:
         self._base = self.completed
         if self.live:
             from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
 
             self._bar = Progress(TextColumn("[bold]sweep"), BarColumn(), MofNCompleteColumn(),
                                  TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("ETA"),

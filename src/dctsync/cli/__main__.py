@@ -1,0 +1,5 @@
+"""``python -m dctsync.cli``: the same as the ``dctsync`` command."""
+
+from dctsync.cli import main
+
+main()
