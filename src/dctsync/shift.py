@@ -23,6 +23,7 @@ from dctsync import cooling, operating, thermal
 from dctsync._config import pydantic_problems
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
 from dctsync._units import with_units
+from dctsync.drag_model import _build_drag_model
 from dctsync.engine import compiled, reference
 from dctsync.engine import model as hybrid
 from dctsync.reflection import (
@@ -31,7 +32,6 @@ from dctsync.reflection import (
     RPM,
     NoEquilibriumError,
     _breakdown_over_speeds,
-    build_drag_model,
     solve_free_wheel,
 )
 from dctsync.surrogate import should_use_surrogate, surrogate_bound, surrogate_model
@@ -704,7 +704,8 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
     if entry is not None and entry[0] is transmission:
         _MODELS.move_to_end(key)
         return entry[1:]
-    model = build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
+    # _prepare checked the temperature and the sleeve speed: the unchecked path builds the model
+    model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
     try:
         free_wheel = solve_free_wheel(model)
     except NoEquilibriumError as error:
