@@ -287,5 +287,5 @@ def test_a_stall_short_of_synchronism_ends_when_the_ring_blocks_whatever_the_tim
     speeds = sleeve + slip0 * np.linspace(1.0, 0.0, 257)[:-1]
     cone = direction * m["cone_torque_nm"]
     drag = drag_at_synchroniser(reference, target, engaged, target_speed_rpm=speeds / RPM, output_speed_rpm=output_rpm,
-                                temperature_c=temperature_c, cone_torque_nm=cone, target_cone_film=False).total
+                                temperature_c=temperature_c, cone_torque_nm=cone, target_cone_film=False).total_nm
     assert (direction * (cone + drag)).min() <= 0.0

@@ -107,7 +107,7 @@ def test_fmu_reproduces_drag_within_the_bound_at_random_points(transmission, tab
     for i in range(60):
         expected = reference(transmission, point(points, i))
         bound = table.error_bound_nm(transmission, points["oil_temperature_c"][i])
-        assert abs(simulated["net_drag_nm"][i] - expected.total) <= bound
+        assert abs(simulated["net_drag_nm"][i] - expected.total_nm) <= bound
         # the flag follows the drag models' declared ranges (the clutch's slip limit binds in this box);
         # the FMU checks the limits of the neighbouring temperature nodes, so near a limit either is right
         excess = declared_excess(transmission, point(points, i))
@@ -116,8 +116,8 @@ def test_fmu_reproduces_drag_within_the_bound_at_random_points(transmission, tab
         elif excess > 1.05:
             assert simulated["out_of_range"][i] == 1
         # each part is interpolated by the same table: within the same bound
-        assert abs(simulated["relative_drag_nm"][i] - expected.modes["relative"]) <= bound
-        assert abs(simulated["tooth_friction_nm"][i] - expected.components["tooth_friction"]) <= bound
+        assert abs(simulated["relative_drag_nm"][i] - expected.modes_nm["relative"]) <= bound
+        assert abs(simulated["tooth_friction_nm"][i] - expected.components_nm["tooth_friction"]) <= bound
 
 
 @needs_gcc
@@ -141,10 +141,10 @@ def test_fmu_is_exact_at_grid_points(transmission, table, fmus):
     simulated = run(fmus[2].path, points)
     for i in range(count):
         expected = reference(transmission, point(points, i))
-        scale = sum(abs(v) for v in expected.elements.values()) + 1e-300
-        assert simulated["net_drag_nm"][i] == pytest.approx(expected.total, rel=0.0, abs=1e-9 * scale)
+        scale = sum(abs(v) for v in expected.elements_nm.values()) + 1e-300
+        assert simulated["net_drag_nm"][i] == pytest.approx(expected.total_nm, rel=0.0, abs=1e-9 * scale)
         for name in COMPONENTS:
-            assert simulated[f"{name}_nm"][i] == pytest.approx(expected.components[name], rel=0.0, abs=1e-9 * scale)
+            assert simulated[f"{name}_nm"][i] == pytest.approx(expected.components_nm[name], rel=0.0, abs=1e-9 * scale)
 
 
 @needs_gcc
@@ -359,10 +359,10 @@ def test_paper_variant_exports_and_matches_its_own_drag(transmission, tmp_path):
     simulated = run(built.path, points)
     for i in range(30):
         case = point(points, i)
-        expected = reference(paper, case).total
+        expected = reference(paper, case).total_nm
         assert abs(simulated["net_drag_nm"][i] - expected) <= paper_table.error_bound_nm(paper, case["oil_temperature_c"])
     # it is the paper's own drag: the corrected model's differs by more than the bound
-    corrected = [reference(transmission, point(points, i)).total for i in range(30)]
+    corrected = [reference(transmission, point(points, i)).total_nm for i in range(30)]
     assert max(abs(simulated["net_drag_nm"] - corrected)) > max(paper_table.error_bound_nm(paper, t) for t in (30.0, 50.0))
 
 
@@ -556,5 +556,5 @@ def test_fmu_runs_in_a_c_host_without_python(transmission, table, fmus, tmp_path
         # an empty environment: no PATH, no PYTHONPATH, no virtualenv
         done = subprocess.run([str(tmp_path / "host"), str(binary), guid, *arguments], env={}, capture_output=True,
                               text=True, check=True)
-        expected = reference(transmission, case).total
+        expected = reference(transmission, case).total_nm
         assert abs(float(done.stdout) - expected) <= table.error_bound_nm(transmission, case["oil_temperature_c"])

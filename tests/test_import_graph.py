@@ -17,6 +17,8 @@ from pathlib import Path
 import dctsync
 
 PACKAGE_ROOT = Path(dctsync.__file__).parent
+#: Modules a build writes (setup.py records the commit), absent from a source tree: no edge, not the package.
+GENERATED = {"dctsync._build_commit"}
 
 
 def _module_name(path: Path) -> str:
@@ -53,6 +55,8 @@ def import_graph() -> dict[str, set[str]]:
                     submodule = f"{source}.{alias.name}"
                     targets.append(submodule if submodule in modules else source)
             for target in targets:
+                if target in GENERATED:
+                    continue
                 # "import dctsync.a.b" names the deepest module that exists
                 while target and target not in modules:
                     target = target.rpartition(".")[0]

@@ -20,7 +20,7 @@ from dctsync.reflection import (
     breakdown,
     build_drag_model,
     drag_at_synchroniser,
-    free_wheel_speed,
+    free_wheel_speed_rpm,
     solve_free_wheel,
 )
 from dctsync.transmission import TransmissionError, reference_transmission
@@ -57,7 +57,7 @@ def test_support_bearing_reflects_by_shaft_over_idler_speed(target_speed, shift)
     f0, f1 = bearing.coefficients
     source = bearing_drag_harris(shaft_speed, _oil(reference, 40.0).kinematic_viscosity,
                                  bearing.pitch_diameter_mm / 1000, f0, bearing.load_n, f1)
-    reflected = breakdown(model, target_speed).elements[bearing.name]
+    reflected = breakdown(model, target_speed).elements_nm[bearing.name]
     # spec §2: C at the part is C * omega_part / omega_target at the idler, opposing the motion.
     assert reflected == pytest.approx(-source * shaft_speed / target_speed, rel=1e-12)
     # Power balance: reflected torque x idler speed = source torque x part speed.
@@ -71,7 +71,7 @@ def test_open_shaft_pinion_windage_reflects_by_shaft_over_idler_speed(target_spe
     model = _model(reference, shift, temperature_c, components=["windage"])
     target = reference.gear(model.target_gear)
     density, kinematic_viscosity = reference.gear_medium.properties(_oil(reference, temperature_c).density)
-    elements = breakdown(model, target_speed).elements
+    elements = breakdown(model, target_speed).elements_nm
     pinions = [gear for gear in reference.gears if gear.input_shaft == target.input_shaft]
     assert len(pinions) == 3
     for gear in pinions:
@@ -93,7 +93,7 @@ def test_other_idler_windage_reflects_by_its_speed_ratio(target_speed, shift):
     model = _model(reference, shift, components=["windage"])
     target = reference.gear(model.target_gear)
     density, kinematic_viscosity = reference.gear_medium.properties(_oil(reference, 40.0).density)
-    elements = breakdown(model, target_speed).elements
+    elements = breakdown(model, target_speed).elements_nm
     for gear in reference.gears:
         if gear.input_shaft != target.input_shaft:
             continue
@@ -118,7 +118,7 @@ def test_idler_needle_bearing_turns_at_idler_minus_output_shaft_speed(reference)
     relative = target_speed - model.sleeve_speed  # the sleeve turns with the output shaft
     source = bearing_drag_harris(relative, _oil(reference, 40.0).kinematic_viscosity,
                                  bearing.pitch_diameter_mm / 1000, f0, bearing.load_n, f1)
-    reflected = breakdown(model, target_speed).elements[bearing.name]
+    reflected = breakdown(model, target_speed).elements_nm[bearing.name]
     assert source < 0.0 and reflected > 0.0  # a slower idler is dragged up toward the output shaft
     assert reflected == pytest.approx(-source, rel=1e-12)
 
@@ -135,8 +135,8 @@ def test_relative_terms_change_sign_with_clutch_slip(reference, shift, component
     above = breakdown(model, model.locked_speed * (1 + offsets))
     assert np.all(below.clutch_slip_rpm > 0.0) and np.all(above.clutch_slip_rpm < 0.0)
     # Relative drags pull the open shaft toward engine speed: the sign of the slip.
-    assert np.all(below.components[component] > 0.0)
-    assert np.all(above.components[component] < 0.0)
+    assert np.all(below.components_nm[component] > 0.0)
+    assert np.all(above.components_nm[component] < 0.0)
     # Every relative term is odd in the slip (same |slip| on both sides at equal offsets), except the
     # corrected open clutch: its drum turns with the engine, and plates at engine + slip and
     # engine - slip pump the film out differently (docs/models.md). Yuan's (the paper variant),
@@ -145,7 +145,7 @@ def test_relative_terms_change_sign_with_clutch_slip(reference, shift, component
         model = _model(reference.with_values({"model_variant": "paper"}), shift, components=[component])
         below = breakdown(model, model.locked_speed * (1 - offsets))
         above = breakdown(model, model.locked_speed * (1 + offsets))
-    np.testing.assert_allclose(below.components[component], -above.components[component], rtol=1e-12)
+    np.testing.assert_allclose(below.components_nm[component], -above.components_nm[component], rtol=1e-12)
 
 
 @pytest.mark.parametrize("shift", SHIFTS)
@@ -185,13 +185,13 @@ def test_breakdown_sums_to_total(speeds, cone_torque, shift, target_cone_film):
     reference = reference_transmission()
     model = _model(reference, shift)
     result = breakdown(model, np.array(speeds), cone_torque, target_cone_film)
-    total = result.total
-    scale = np.abs(np.array(list(result.elements.values()))).sum(axis=0) + 1e-300
-    for parts in (result.components, result.modes, result.elements):
+    total = result.total_nm
+    scale = np.abs(np.array(list(result.elements_nm.values()))).sum(axis=0) + 1e-300
+    for parts in (result.components_nm, result.modes_nm, result.elements_nm):
         summed = np.sum(list(parts.values()), axis=0)
         assert np.all(np.abs(summed - total) <= 1e-12 * scale)
-    assert set(result.components) == set(COMPONENTS)
-    assert set(result.modes) == {"absolute", "relative"}
+    assert set(result.components_nm) == set(COMPONENTS)
+    assert set(result.modes_nm) == {"absolute", "relative"}
 
 
 @settings(max_examples=20, deadline=None)
@@ -200,21 +200,21 @@ def test_array_and_scalar_speeds_give_the_same_numbers(speeds, shift):
     reference = reference_transmission()
     model = _model(reference, shift)
     as_array = breakdown(model, np.array(speeds))
-    assert as_array.total.shape == (len(speeds),)
+    assert as_array.total_nm.shape == (len(speeds),)
     for index, speed in enumerate(speeds):
         single = breakdown(model, speed)
-        assert isinstance(single.total, float)
-        assert single.total == as_array.total[index]
+        assert isinstance(single.total_nm, float)
+        assert single.total_nm == as_array.total_nm[index]
         for name in COMPONENTS:
-            assert single.components[name] == as_array.components[name][index]
+            assert single.components_nm[name] == as_array.components_nm[name][index]
 
 
 def test_breakdown_keeps_a_2d_shape(reference):
     model = _model(reference, "4-3")
     speeds = np.linspace(50.0, 250.0, 6).reshape(2, 3)
     result = breakdown(model, speeds)
-    assert result.total.shape == (2, 3) and result.components["windage"].shape == (2, 3)
-    assert result.total[1, 2] == breakdown(model, float(speeds[1, 2])).total
+    assert result.total_nm.shape == (2, 3) and result.components_nm["windage"].shape == (2, 3)
+    assert result.total_nm[1, 2] == breakdown(model, float(speeds[1, 2])).total_nm
 
 
 def test_drag_at_synchroniser_equals_breakdown_of_built_model(reference):
@@ -222,15 +222,15 @@ def test_drag_at_synchroniser_equals_breakdown_of_built_model(reference):
     direct = drag_at_synchroniser(reference, 3, 4, target_speed_rpm=speeds_rpm, output_speed_rpm=1500.0,
                                   temperature_c=40.0, cone_torque_nm=5.0)
     built = breakdown(build_drag_model(reference, 3, 4, 1500.0 * RPM, 40.0), speeds_rpm * RPM, 5.0)
-    np.testing.assert_array_equal(direct.total, built.total)
+    np.testing.assert_array_equal(direct.total_nm, built.total_nm)
 
 
 def test_target_cone_film_switch_removes_exactly_the_target_cones(reference):
     model = _model(reference, "4-3")
     on = breakdown(model, 100.0, target_cone_film=True)
     off = breakdown(model, 100.0, target_cone_film=False)
-    assert on.elements["cone film G3"] != 0.0 and off.elements["cone film G3"] == 0.0
-    assert on.elements["cone film G1"] == off.elements["cone film G1"] != 0.0
+    assert on.elements_nm["cone film G3"] != 0.0 and off.elements_nm["cone film G3"] == 0.0
+    assert on.elements_nm["cone film G1"] == off.elements_nm["cone film G1"] != 0.0
 
 
 # ----------------------------------------------------------------------------- free-wheeling
@@ -241,16 +241,17 @@ def test_target_cone_film_switch_removes_exactly_the_target_cones(reference):
 def test_free_wheel_residual_below_1e_9(reference, shift, temperature_c):
     model = _model(reference, shift, temperature_c)
     speed = solve_free_wheel(model)
-    assert abs(breakdown(model, speed).total) < 1e-9  # N m, the documented tolerance
+    assert abs(breakdown(model, speed).total_nm) < 1e-9  # N m, the documented tolerance
     engaged, target = reference.shift_pair(shift)
-    assert free_wheel_speed(reference, target, engaged, OUTPUT_SPEED, temperature_c) == speed
+    assert free_wheel_speed_rpm(reference, target, engaged, output_speed_rpm=OUTPUT_SPEED / RPM,
+                                temperature_c=temperature_c) == pytest.approx(speed / RPM, rel=1e-15)
 
 
 def _balance_points(model, cells=200_000):
     """Every sign change of the net drag over the model's bracket, by a fine scan [rad/s]."""
     low, high = model.equilibrium_bracket()
     speeds = np.linspace(low, high, cells + 1)
-    signs = np.sign(breakdown(model, speeds).total)
+    signs = np.sign(breakdown(model, speeds).total_nm)
     changes = np.nonzero(signs[:-1] != signs[1:])[0]
     return 0.5 * (speeds[changes] + speeds[changes + 1])
 
@@ -263,8 +264,8 @@ def test_free_wheel_is_a_stable_balance(reference, shift, temperature_c):
     model = _model(reference, shift, temperature_c)
     speed = solve_free_wheel(model)
     offsets = np.geomspace(1e-3, 1.0, 20)  # rad/s
-    assert np.all(breakdown(model, speed + offsets).total < 0.0)
-    assert np.all(breakdown(model, speed - offsets).total > 0.0)
+    assert np.all(breakdown(model, speed + offsets).total_nm < 0.0)
+    assert np.all(breakdown(model, speed - offsets).total_nm > 0.0)
 
 
 @pytest.mark.parametrize("shift", SHIFTS)
@@ -277,10 +278,10 @@ def test_net_drag_positive_below_all_balances_and_negative_above(reference, shif
     balances = _balance_points(model)
     assert balances.size % 2 == 1
     offsets = np.geomspace(1e-2, 1500.0, 60)  # rad/s
-    assert np.all(breakdown(model, balances[-1] + offsets).total < 0.0)
-    assert np.all(breakdown(model, balances[0] - offsets).total > 0.0)
+    assert np.all(breakdown(model, balances[-1] + offsets).total_nm < 0.0)
+    assert np.all(breakdown(model, balances[0] - offsets).total_nm > 0.0)
     middles = 0.5 * (balances[:-1] + balances[1:])
-    signs = np.sign(np.atleast_1d(breakdown(model, middles).total)) if middles.size else np.array([])
+    signs = np.sign(np.atleast_1d(breakdown(model, middles).total_nm)) if middles.size else np.array([])
     assert np.all(signs == np.where(np.arange(middles.size) % 2 == 0, -1.0, 1.0))
 
 
@@ -293,12 +294,12 @@ def test_free_wheel_is_the_balance_reached_from_zero_clutch_slip(reference, shif
     model = _model(reference, shift, temperature_c)
     speed = solve_free_wheel(model)
     balances = _balance_points(model)
-    push = np.sign(breakdown(model, model.locked_speed).total)
+    push = np.sign(breakdown(model, model.locked_speed).total_nm)
     ahead = balances[(balances - model.locked_speed) * push > 0.0]
     nearest = ahead[np.argmin(np.abs(ahead - model.locked_speed))]
     assert speed == pytest.approx(nearest, abs=np.ptp(model.equilibrium_bracket()) / 200_000)  # one scan cell
     between = np.linspace(model.locked_speed, speed, 202)[1:-1]
-    assert np.all(np.sign(breakdown(model, between).total) == push)
+    assert np.all(np.sign(breakdown(model, between).total_nm) == push)
 
 
 def test_no_drag_at_all_has_no_equilibrium(reference):
@@ -307,14 +308,14 @@ def test_no_drag_at_all_has_no_equilibrium(reference):
     with pytest.raises(NoEquilibriumError, match="no drag acts"):
         solve_free_wheel(model)
     with pytest.raises(NoEquilibriumError):
-        free_wheel_speed(reference, 3, 4, OUTPUT_SPEED, 40.0, components=[])
+        free_wheel_speed_rpm(reference, 3, 4, output_speed_rpm=1500.0, temperature_c=40.0, components=[])
 
 
 def test_tooth_friction_alone_has_no_equilibrium(reference):
     # Unloaded (no cone torque, no idler drag) the mesh loses nothing: the net drag is zero at
     # every speed. Before the fix the solver returned the bracket's lower end as a "root".
     model = _model(reference, "4-3", components=["tooth_friction"])
-    assert breakdown(model, np.array([-50.0, 10.0, 300.0])).total.tolist() == [0.0, 0.0, 0.0]
+    assert breakdown(model, np.array([-50.0, 10.0, 300.0])).total_nm.tolist() == [0.0, 0.0, 0.0]
     with pytest.raises(NoEquilibriumError, match="no drag acts"):
         solve_free_wheel(model)
 
@@ -338,7 +339,7 @@ def test_one_signed_net_drag_has_no_equilibrium():
     film = (1.0, 0.0475, 0.0045, 0.00024)  # n_cones, R_C, L, h (reference synchroniser)
     model = _hand_model([CONE_FILM, CONE_FILM], [1.0, 1.0], [0.0, -100.0], [film + (0.029,), film + (-0.029,)])
     constant = -4.0 * np.pi * 0.029 * 0.0475 ** 3 * 0.0045 / 0.00024 * 100.0
-    np.testing.assert_allclose(breakdown(model, np.array([-300.0, 0.0, 50.0, 400.0])).total, constant, rtol=1e-12)
+    np.testing.assert_allclose(breakdown(model, np.array([-300.0, 0.0, 50.0, 400.0])).total_nm, constant, rtol=1e-12)
     with pytest.raises(NoEquilibriumError, match="never changes sign"):
         solve_free_wheel(model)
 
@@ -362,7 +363,7 @@ def test_open_clutch_drag_falls_with_temperature(reference, shift):
     locked = models[0].locked_speed
     assert all(model.locked_speed == locked for model in models)
     speeds = locked * (1.0 + np.array([-0.6, -0.2, -0.05, -0.01, 0.01, 0.05, 0.2, 0.6]))
-    cold, warm, hot = (np.abs(breakdown(model, speeds).components["open_clutch"]) for model in models)
+    cold, warm, hot = (np.abs(breakdown(model, speeds).components_nm["open_clutch"]) for model in models)
     assert np.all(cold > warm) and np.all(warm > hot) and np.all(hot > 0.0)
 
 
@@ -391,9 +392,9 @@ def test_tiny_and_zero_speeds_give_finite_drag(reference):
     model = _model(reference, "4-3")
     speeds = np.array([0.0, 5e-324, -5e-324, 1e-310, -1e-200])
     result = breakdown(model, speeds)
-    assert np.all(np.isfinite(result.total))
-    assert np.all(np.abs(result.components["windage"]) < 1e-250)  # ~ w^1.5, and exactly 0 at 0
-    assert result.components["windage"][0] == 0.0
+    assert np.all(np.isfinite(result.total_nm))
+    assert np.all(np.abs(result.components_nm["windage"]) < 1e-250)  # ~ w^1.5, and exactly 0 at 0
+    assert result.components_nm["windage"][0] == 0.0
 
 
 # ----------------------------------------------------------------------------- variants and validity
@@ -409,7 +410,7 @@ def test_paper_fig_8b_open_clutch_drag_grows_with_slip_in_the_4_3_speed_matching
         speeds = np.linspace(start, model.sleeve_speed, 400)
         result = breakdown(model, speeds)
         slip = np.abs(result.clutch_slip_rpm)
-        drag = np.abs(result.components["open_clutch"])
+        drag = np.abs(result.components_nm["open_clutch"])
         assert np.all(np.diff(slip) > 0.0), variant
         assert np.all(np.diff(drag) > 0.0), variant
 
@@ -427,7 +428,7 @@ def test_paper_variant_shears_one_gap_with_the_pack_flow(reference):
     one_gap = clutch_drag_yuan(slip, clutch.inner_radius_mm / 1000, clutch.outer_radius_mm / 1000, clutch.clearance_mm / 1000,
                                1, clutch.cooling.open_flow(40.0, paper.fluid_model) / 60000, oil.density, oil.dynamic_viscosity, oil.surface_tension,
                                np.radians(clutch.contact_angle_deg), variant="paper")
-    assert breakdown(model, speed).components["open_clutch"] == pytest.approx(-one_gap * model.target_ratio, rel=1e-12)
+    assert breakdown(model, speed).components_nm["open_clutch"] == pytest.approx(-one_gap * model.target_ratio, rel=1e-12)
 
 
 def test_reference_values_lie_in_their_documented_ranges(reference):
@@ -535,7 +536,7 @@ def test_flat_scalar_access_gives_each_kernel_its_own_row(reference, shift, temp
     model = _model(reference, shift, temperature_c)
     rng = np.random.default_rng(2026)
     speeds = rng.uniform(-2.0, 3.0, 2000) * model.locked_speed
-    per_element = breakdown(model, speeds, 0.0, True).elements
+    per_element = breakdown(model, speeds, 0.0, True).elements_nm
     for e, name in enumerate(model.names):
         if model.kind[e] == MESH:
             continue

@@ -143,7 +143,7 @@ def test_drag_at_synchroniser_takes_rpm_by_keyword(reference):
     public = drag_at_synchroniser(reference, 3, 4, target_speed_rpm=target_rpm, output_speed_rpm=sleeve_rpm,
                                   temperature_c=40.0)
     inside = breakdown(build_drag_model(reference, 3, 4, sleeve_rpm * RPM, 40.0), target_rpm * RPM)
-    assert public.total == pytest.approx(inside.total, rel=1e-12)
+    assert public.total_nm == pytest.approx(inside.total_nm, rel=1e-12)
     assert public.to_frame()["target_speed_rpm"].iloc[0] == pytest.approx(target_rpm, rel=1e-12)
     with pytest.raises(TypeError):  # the old positional rad/s call no longer runs
         drag_at_synchroniser(reference, 3, 4, target_rpm * RPM, sleeve_rpm * RPM, 40.0)

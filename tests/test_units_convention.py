@@ -20,7 +20,12 @@ import typer.main
 from typer.testing import CliRunner
 
 import dctsync
+from dctsync import reflection
+from dctsync._deprecation import renamed_keywords
 from dctsync.cli import app
+from dctsync.drag_model import RPM
+
+from _cli import run_cli
 
 #: Words that name a dimensioned quantity, and the unit tokens a name may end in.
 QUANTITY_WORDS = {"speed", "omega", "slip", "torque", "drag", "force", "time", "duration", "temperature", "energy",
@@ -73,9 +78,49 @@ def public_callables():
 
 
 def test_every_public_keyword_carries_its_unit():
-    bad = [f"{owner}({parameter})" for owner, function in public_callables()
-           for parameter in inspect.signature(function).parameters if unit_missing(parameter)]
-    assert bad == []
+    checked = [(owner, parameter) for owner, function in public_callables()
+               for parameter in inspect.signature(function).parameters]
+    assert len(checked) > 100 and ("simulate_shift", "temperature_c") in checked  # the walk reaches the face
+    assert [f"{owner}({parameter})" for owner, parameter in checked if unit_missing(parameter)] == []
+
+
+# ----------------------------------------------------------------------------- the old names
+
+
+def test_the_old_free_wheel_speed_warns_names_its_replacement_and_still_gives_rad_s(reference):
+    rpm = dctsync.free_wheel_speed_rpm(reference, 3, 4, output_speed_rpm=1500.0, temperature_c=40.0)
+    with pytest.warns(DeprecationWarning, match="free_wheel_speed_rpm"):
+        rad_s = reflection.free_wheel_speed(reference, 3, 4, 1500.0 * RPM, 40.0)
+    assert rad_s == pytest.approx(rpm * RPM, rel=1e-15)
+    assert 0.0 < rpm < 20000.0 and rad_s != pytest.approx(rpm)  # the two units differ 9.5x: that was the trap
+
+
+def test_the_old_breakdown_fields_warn_and_still_read(reference):
+    drag = dctsync.drag_at_synchroniser(reference, 3, 4, target_speed_rpm=1200.0, output_speed_rpm=1500.0,
+                                        temperature_c=40.0)
+    for old, new in (("total", "total_nm"), ("components", "components_nm"), ("modes", "modes_nm"),
+                     ("elements", "elements_nm")):
+        with pytest.warns(DeprecationWarning, match=f"DragBreakdown.{new}"):
+            assert getattr(drag, old) is getattr(drag, new)
+
+
+def test_renamed_keywords_warn_map_and_refuse_both():
+    @renamed_keywords(output_speed="output_speed_rpm")
+    def speed(*, output_speed_rpm):
+        return output_speed_rpm
+
+    with pytest.warns(DeprecationWarning, match=r"speed\(output_speed_rpm=...\)"):
+        assert speed(output_speed=3.0) == 3.0
+    with pytest.raises(TypeError, match="both"):
+        speed(output_speed=1.0, output_speed_rpm=2.0)
+
+
+@pytest.mark.parametrize("spelling", ["--temperature-c", "--temperature", "-t"])
+def test_the_temperature_option_keeps_its_old_spellings_and_refuses_in_the_one_written(capsys, spelling):
+    code, out, _ = run_cli(capsys, "fluid", spelling, "40", "--json")
+    assert code == 0 and json.loads(out)[0]["temperature_c"] == 40.0
+    code, out, err = run_cli(capsys, "shift", "4-3", spelling, "200")
+    assert code == 2 and err.startswith(f"error: {spelling} = 200.0: must be between -40 and 150 °C"), err
 
 
 @pytest.fixture(scope="module")

@@ -11,11 +11,14 @@ import numba
 import numpy as np
 
 from dctsync import _validation as check
+from dctsync._deprecation import warn_renamed
 from dctsync.drag_model import (
     RPM,
     SLEEVE_SPEED_RANGE_RPM,
     ShiftDragModel,
+    _build_drag_model,
     build_drag_model,
+    check_sleeve_speed_rpm,
 )
 from dctsync.drag_table import (
     net_drag,
@@ -150,23 +153,54 @@ def solve_free_wheel(model: ShiftDragModel) -> float:
     return float(speed)
 
 
-def free_wheel_speed(transmission: Transmission, target_gear: int, engaged_gear: int, output_speed: float,
-                     temperature_c: float, *, components=None) -> float:
-    """Steady speed of the target idler before the sleeve moves [rad/s] (spec §2).
+def free_wheel_speed_rpm(transmission: Transmission, target_gear: int, engaged_gear: int, *,
+                         output_speed_rpm: float = 1500.0, temperature_c: float = 40.0, components=None) -> float:
+    """Steady speed of the target idler before the sleeve moves [rpm] (spec §2).
 
     All drags on the target side, including the viscous shear of its unloaded cones, balance:
     found by Brent's method to a residual below 1e-9 N m. Where several speeds balance, the
     stable one reached from zero clutch slip (see :func:`solve_free_wheel`).
 
-    ``output_speed`` [rad/s] is the sleeve's, as in :func:`build_drag_model`, from 0 to 20000 rpm
-    (:data:`SLEEVE_SPEED_RANGE_RPM`, the command line's ``drag --output-speed-rpm``; at rest every part
-    rests and the free-wheeling speed is 0).
+    Parameters
+    ----------
+    transmission : Transmission
+    target_gear, engaged_gear : int
+        The gear being synchronised and the gear whose clutch is engaged (on the other input shaft).
+    output_speed_rpm : float
+        Speed of the target gear's output shaft, i.e. of the sleeve [rpm], 0 to 20000
+        (:data:`SLEEVE_SPEED_RANGE_RPM`, the command line's ``drag --output-speed-rpm``; at rest every
+        part rests and the free-wheeling speed is 0).
+    temperature_c : float
+        Oil temperature [°C].
+    components : iterable of str, optional
+        Restrict to these components of :data:`dctsync.reflection.COMPONENTS`.
+
+    Returns
+    -------
+    float
+        The free-wheeling speed of the target idler [rpm], as ``drag_at_synchroniser``'s
+        ``target_speed_rpm`` takes it.
 
     Raises
     ------
     NoEquilibriumError
         When no speed balances the drags (none act, or they change sign only by a jump).
     """
+    output_speed = check_sleeve_speed_rpm(output_speed_rpm) * RPM
+    temperature_c = transmission.check_temperature(temperature_c, one=True)
+    model = _build_drag_model(transmission, target_gear, engaged_gear, output_speed, temperature_c, components)
+    return solve_free_wheel(model) / RPM
+
+
+def free_wheel_speed(transmission: Transmission, target_gear: int, engaged_gear: int, output_speed: float,
+                     temperature_c: float, *, components=None) -> float:
+    """Deprecated (removed in 0.3.0): the free-wheeling speed in rad/s from a sleeve speed in rad/s.
+
+    Use :func:`free_wheel_speed_rpm`, which takes and returns rpm like every other public speed (a
+    rad/s result passed on as ``target_speed_rpm`` was 9.5x off without an error).
+    """
+    warn_renamed("free_wheel_speed(..., output_speed [rad/s]) -> rad/s",
+                 "free_wheel_speed_rpm(..., output_speed_rpm=, temperature_c=) -> rpm")
     low, high = SLEEVE_SPEED_RANGE_RPM
     speed = check.one_number("output_speed", output_speed, f"a finite number between {low * RPM:.6g} and {high * RPM:.6g} "
                                                            f"rad/s ({low:g} to {high:g} rpm)")

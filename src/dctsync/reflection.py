@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dctsync import _validation as check
+from dctsync._deprecation import renamed_attribute
 from dctsync.clutch_film import (  # noqa: F401
     corrected_clutch_row,
     film_rate,
@@ -105,6 +106,7 @@ from dctsync.free_wheel import (  # noqa: F401
     NoEquilibriumError,
     free_wheel_root,
     free_wheel_speed,
+    free_wheel_speed_rpm,
     solve_free_wheel,
     stable_free_wheel,
 )
@@ -128,18 +130,24 @@ CONE_TORQUE_LIMIT_NM = 1e5
 class DragBreakdown:
     """Reflected drag at the target idler [N m], positive accelerating it.
 
-    ``components`` maps each name of :data:`COMPONENTS` to its torque; ``modes`` maps
-    ``"absolute"`` and ``"relative"`` to theirs; ``elements`` maps every individual source (each
-    gear's windage, each bearing...) to its torque. Values are floats for scalar speeds, else arrays.
-    Speeds are in rpm, like every public speed (the unit in the name).
+    ``total_nm`` is the net drag; ``components_nm`` maps each name of :data:`COMPONENTS` to its torque;
+    ``modes_nm`` maps ``"absolute"`` and ``"relative"`` to theirs; ``elements_nm`` maps every individual
+    source (each gear's windage, each bearing...) to its torque. Values are floats for scalar speeds, else
+    arrays. Speeds are in rpm, like every public speed (the unit in the name). The names before 0.2
+    (``total``, ``components``, ``modes``, ``elements``) still read, with a ``DeprecationWarning``.
     """
 
     target_speed_rpm: float | np.ndarray  # target idler speed [rpm]
-    total: float | np.ndarray
-    components: dict
-    modes: dict
-    elements: dict
+    total_nm: float | np.ndarray
+    components_nm: dict
+    modes_nm: dict
+    elements_nm: dict
     clutch_slip_rpm: float | np.ndarray  # engine minus open-shaft speed [rpm]
+
+    total = renamed_attribute("total", "total_nm", "DragBreakdown")
+    components = renamed_attribute("components", "components_nm", "DragBreakdown")
+    modes = renamed_attribute("modes", "modes_nm", "DragBreakdown")
+    elements = renamed_attribute("elements", "elements_nm", "DragBreakdown")
 
     def to_frame(self):
         """The breakdown as a pandas DataFrame, one row per speed (rpm and N m columns; ``attrs["units"]``)."""
@@ -149,9 +157,9 @@ class DragBreakdown:
 
         data = {"target_speed_rpm": np.atleast_1d(self.target_speed_rpm),
                 "clutch_slip_rpm": np.atleast_1d(self.clutch_slip_rpm)}
-        data.update({f"{name}_nm": np.atleast_1d(value) for name, value in self.components.items()})
-        data.update({f"{name}_nm": np.atleast_1d(value) for name, value in self.modes.items()})
-        data["total_nm"] = np.atleast_1d(self.total)
+        data.update({f"{name}_nm": np.atleast_1d(value) for name, value in self.components_nm.items()})
+        data.update({f"{name}_nm": np.atleast_1d(value) for name, value in self.modes_nm.items()})
+        data["total_nm"] = np.atleast_1d(self.total_nm)
         return with_units(pd.DataFrame(data))
 
 
@@ -185,9 +193,9 @@ def breakdown(model: ShiftDragModel, target_speed, cone_torque=0.0, target_cone_
     target = speeds_b
     slip = model.engine_speed - target * model.target_ratio
     return DragBreakdown(
-        target_speed_rpm=shaped(target / RPM), total=shaped(per_element.sum(axis=1)), components=components,
-        modes={"absolute": shaped(absolute), "relative": shaped(relative)},
-        elements={name: shaped(per_element[:, e]) for e, name in enumerate(model.names)},
+        target_speed_rpm=shaped(target / RPM), total_nm=shaped(per_element.sum(axis=1)), components_nm=components,
+        modes_nm={"absolute": shaped(absolute), "relative": shaped(relative)},
+        elements_nm={name: shaped(per_element[:, e]) for e, name in enumerate(model.names)},
         clutch_slip_rpm=shaped(slip / RPM),
     )
 

@@ -207,14 +207,16 @@ def _keywords_as_options(text: str, renames: dict) -> str:
 
 
 #: Short forms of options: a refusal names the option as the user wrote it.
-SHORT_OPTIONS = {"--temperature": "-t"}
+#: Other spellings of an option (issue 21: the unit in the name, ``--temperature-c``; the short ``-t``).
+SHORT_OPTIONS = {"--temperature": ("--temperature-c", "-t")}
 #: The arguments of the running command (set by :func:`main`).
 _ARGV: list = []
 
 
 def _as_written(renames: dict) -> dict:
-    """``renames`` with each option the user gave in its short form (``-t``) renamed to that form."""
-    short = {long: alias for long, alias in SHORT_OPTIONS.items() if alias in _ARGV and long not in _ARGV}
+    """``renames`` with each option the user gave in another spelling (``--temperature-c``, ``-t``) renamed to it."""
+    short = {long: next(alias for alias in aliases if alias in _ARGV) for long, aliases in SHORT_OPTIONS.items()
+             if long not in _ARGV and any(alias in _ARGV for alias in aliases)}
     return {keyword: short.get(option, option) for keyword, option in renames.items()}
 
 

@@ -32,7 +32,7 @@ from dctsync.transmission import Transmission
 
 @app.command(context_settings={"allow_extra_args": True}, short_help="Density, viscosity and surface tension of the ATF.")
 def fluid(ctx: typer.Context,
-          temperature: list[float] = typer.Option([0.0, 20.0, 40.0, 60.0], "--temperature", "-t", help="Temperatures [°C]; several may follow one flag."),
+          temperature: list[float] = typer.Option([0.0, 20.0, 40.0, 60.0], "--temperature-c", "--temperature", "-t", help="Temperatures [°C]; several may follow one flag."),
           transmission: Optional[Path] = TRANSMISSION_OPTION,
           as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
     """Print the fluid's properties, e.g. 'dctsync fluid --temperature 0 20 40 60'."""

@@ -37,7 +37,7 @@ from dctsync.transmission import Transmission
 @app.command(short_help="Drag at the target synchroniser; free-wheeling speed.")
 def drag(target: Optional[int] = typer.Option(None, "--target", help="Gear being synchronised."),
          engaged: Optional[int] = typer.Option(None, "--engaged", help="Gear whose clutch is engaged."),
-         temperature: Optional[float] = typer.Option(None, "--temperature", "-t", help="Oil temperature [°C] (default 40; with --all: 0, 40 and 60)."),
+         temperature: Optional[float] = typer.Option(None, "--temperature-c", "--temperature", "-t", help="Oil temperature [°C] (default 40; with --all: 0, 40 and 60)."),
          output_speed_rpm: float = typer.Option(1500.0, "--output-speed-rpm", help="Speed of the target's output shaft (sleeve) [rpm], 0 to 20000."),
          all_shifts: bool = typer.Option(False, "--all", help="Every adjacent up- and downshift at 0, 40 and 60 °C."),
          idle: bool = typer.Option(False, "--idle", help="Both open packs' drag on the idling engine, vehicle at rest and gears preselected, at -20, 0, 20 and 40 °C."),
@@ -103,10 +103,10 @@ def drag(target: Optional[int] = typer.Option(None, "--target", help="Gear being
         _print_json({"target_gear": target, "engaged_gear": engaged, "temperature_c": temperature,
                           "output_speed_rpm": output_speed_rpm, "free_wheel_rpm": result["free_wheel"] / RPM,
                           "engine_speed_rpm": result["model"].engine_speed / RPM,
-                          "components_at_free_wheel_nm": at_free_wheel.components,
-                          "modes_at_free_wheel_nm": at_free_wheel.modes,
-                          "components_at_sync_nm": result["at_sync"].components,
-                     "total_at_sync_nm": result["at_sync"].total,
+                          "components_at_free_wheel_nm": at_free_wheel.components_nm,
+                          "modes_at_free_wheel_nm": at_free_wheel.modes_nm,
+                          "components_at_sync_nm": result["at_sync"].components_nm,
+                     "total_at_sync_nm": result["at_sync"].total_nm,
                      "open_clutch_at_free_wheel": result["open_clutch_at_free_wheel"],
                      "open_clutch_at_sync": result["open_clutch_at_sync"],
                      "extrapolated": bool(result["extrapolation_reasons"]),
@@ -124,9 +124,9 @@ def drag(target: Optional[int] = typer.Option(None, "--target", help="Gear being
             table.add_column(column, justify="left" if column in ("component", "mode") else "right")
         for name in COMPONENTS:
             mode = "relative" if name in ("open_clutch", "concentric_shafts", "intershaft_bearings") else "absolute"
-            table.add_row(COMPONENT_LABELS[name], mode, f"{at_free_wheel.components[name]:+.4f}",
-                          f"{result['at_sync'].components[name]:+.4f}")
-        table.add_row(Text("total", style="bold"), "", f"{at_free_wheel.total:+.4f}", f"{result['at_sync'].total:+.4f}")
+            table.add_row(COMPONENT_LABELS[name], mode, f"{at_free_wheel.components_nm[name]:+.4f}",
+                          f"{result['at_sync'].components_nm[name]:+.4f}")
+        table.add_row(Text("total", style="bold"), "", f"{at_free_wheel.total_nm:+.4f}", f"{result['at_sync'].total_nm:+.4f}")
         console.print(table)
         for reason in result["extrapolation_reasons"]:
             console.print(f"[yellow]extrapolated[/]: {escape(reason)}", markup=True, highlight=False)

@@ -56,7 +56,7 @@ def _numeric_options(argv=()) -> dict:
         sleeve_force_allowed,
     )
 
-    needs_transmission = {"--temperature", "-t", "--engine-speed-rpm"}
+    needs_transmission = {"--temperature", "--temperature-c", "-t", "--engine-speed-rpm"}
     trans = _command_transmission(argv) if any(option in needs_transmission for option, _ in _option_values(argv, needs_transmission)) \
         else reference_transmission()
     low, high = trans.fluid.valid_range_c
@@ -64,7 +64,7 @@ def _numeric_options(argv=()) -> dict:
     command = next((token for token in argv if not token.startswith("-")), "")
     output = (f"between {SLEEVE_SPEED_RANGE_RPM[0]:g} and {SLEEVE_SPEED_RANGE_RPM[1]:g} rpm" if command == "drag"
               else operating.allowed(trans, "output_speed_rpm"))
-    return {"--temperature": temperature, "-t": temperature, "--output-speed-rpm": output,
+    return {"--temperature": temperature, "--temperature-c": temperature, "-t": temperature, "--output-speed-rpm": output,
             "--vehicle-speed-kmh": operating.allowed(trans, "vehicle_speed_kmh"),
             "--engine-speed-rpm": operating.allowed(trans, "engine_speed_rpm"),
             "--initial-speed-rpm": f"between {INITIAL_SPEED_RANGE_RPM[0]:g} and {INITIAL_SPEED_RANGE_RPM[1]:g} rpm",
@@ -77,7 +77,7 @@ def _numeric_options(argv=()) -> dict:
 
 
 #: The options :func:`_numeric_options` describes.
-NUMERIC_OPTIONS = frozenset({"--temperature", "-t", "--output-speed-rpm", "--vehicle-speed-kmh", "--engine-speed-rpm",
+NUMERIC_OPTIONS = frozenset({"--temperature", "--temperature-c", "-t", "--output-speed-rpm", "--vehicle-speed-kmh", "--engine-speed-rpm",
                              "--initial-speed-rpm", "--sleeve-force-n", "--rise-time-s", "--time-constant-s", "--dead-time-s",
                              "--dog-alignment", "--dt-ms", "--constant-drag-nm"})
 

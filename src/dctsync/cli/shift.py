@@ -37,7 +37,7 @@ from dctsync.transmission import Transmission
 
 @app.command(short_help="Simulate one synchroniser engagement (phases I-VI).")
 def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, e.g. 4-3 (gear 4 engaged, 3 synchronised)."),
-          temperature: float = typer.Option(40.0, "--temperature", "-t", help="Oil temperature [°C]."),
+          temperature: float = typer.Option(40.0, "--temperature-c", "--temperature", "-t", help="Oil temperature [°C]."),
           output_speed_rpm: Optional[float] = typer.Option(None, "--output-speed-rpm", help="Sleeve (output shaft) speed [rpm] (default 1500 when no operating point is given)."),
           engine_speed_rpm: Optional[float] = typer.Option(None, "--engine-speed-rpm", help="Operating point: engine speed in the engaged gear [rpm]."),
           vehicle_speed_kmh: Optional[float] = typer.Option(None, "--vehicle-speed-kmh", help="Operating point: vehicle speed [km/h]."),

@@ -478,7 +478,7 @@ def peak_drag_nm(transmission: Transmission, target: int, engaged: int, temperat
     sleeve speed of the lattice (the clutch drum's speed enters the clutch's parameters)."""
     targets = np.linspace(*box.target_speed_rpm, PEAK_SCAN[1]) * RPM
     return max(float(np.abs(breakdown(build_drag_model(transmission, target, engaged, sleeve, temperature_c),
-                                      targets).total).max())
+                                      targets).total_nm).max())
                for sleeve in np.linspace(*box.sleeve_speed_rpm, PEAK_SCAN[0]) * RPM)
 
 

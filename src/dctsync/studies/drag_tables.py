@@ -50,7 +50,7 @@ def all_shift_drag(transmission: Transmission, output_speed: float, temperatures
             model = build_drag_model(transmission, target, engaged, output_speed, temperature)
             free_wheel = solve_free_wheel(model)
             speeds = free_wheel + fraction * (model.sleeve_speed - free_wheel)
-            drag = np.atleast_1d(breakdown(model, speeds).total)
+            drag = np.atleast_1d(breakdown(model, speeds).total_nm)
             kind = "upshift" if target > engaged else "downshift"
             rows.append({"shift": shift, "kind": kind, "temperature_c": temperature, "free_wheel_rpm": free_wheel / RPM,
                          "mean_drag_nm": float(drag.mean()), "drag_at_sync_nm": float(drag[-1]),
