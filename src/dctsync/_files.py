@@ -146,25 +146,23 @@ def replacing(path, follow_links: bool = True):
     symbolic link has the file it names replaced (the link stays); with False the link itself is
     replaced (the sweep's results folder writes nothing through a link).
     """
-    pending = _Pending(path, follow_links)
-    try:
+    with _renamed_into_place(_Pending(path, follow_links)) as pending:
         yield pending.tmp
         pending.synced()
-        pending.rename()
-    except OSError as error:
-        pending.discard()
-        raise _failure(error, pending.target) from None
-    except BaseException:
-        pending.discard()
-        raise
-    _fsync_folder(pending.target.parent)
 
 
 def write_bytes(path, data: bytes, follow_links: bool = True) -> None:
     """Write ``data`` to ``path`` whole or not at all (see the module docstring)."""
-    pending = _Pending(path, follow_links)
-    try:
+    with _renamed_into_place(_Pending(path, follow_links)) as pending:
         pending.write(data)
+
+
+@contextmanager
+def _renamed_into_place(pending: _Pending):
+    """Rename ``pending`` over its target when the block ends without an error; else remove it and
+    raise the failure naming the target (the target unchanged)."""
+    try:
+        yield pending
         pending.rename()
     except OSError as error:
         pending.discard()
