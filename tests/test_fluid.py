@@ -232,3 +232,26 @@ def test_a_measured_cold_viscosity_changes_the_cold_prediction():
     assert 0.8 * extrapolated < cold < extrapolated
     residuals = np.log(fluid.properties(np.array(table["temperature_c"])).dynamic_viscosity / np.array(table["dynamic_viscosity_pa_s"]))
     assert np.abs(residuals).max() > 1e-6
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-40.0, 150.0), min_size=1, max_size=8))
+def test_kept_scalar_properties_are_those_of_a_fresh_evaluation(temperatures):
+    """A repeated scalar temperature is answered from the kept result: equal to the array evaluation,
+    elementwise and bit for bit (the memo only saves work)."""
+    fluid = reference_atf()
+    again = [fluid.properties(t) for t in temperatures + temperatures]
+    fresh = fluid.properties(np.array(temperatures))
+    for i, t in enumerate(temperatures + temperatures):
+        j = i % len(temperatures)
+        assert again[i].dynamic_viscosity == fresh.dynamic_viscosity[j]
+        assert again[i].density == fresh.density[j]
+        assert again[i].surface_tension == fresh.surface_tension[j]
+        assert again[i].extrapolated == bool(fresh.extrapolated[j])
+
+
+def test_a_refused_temperature_is_refused_every_time():
+    fluid = reference_atf()
+    for _ in range(2):
+        with pytest.raises(ValueError, match="temperature_c"):
+            fluid.properties(200.0)

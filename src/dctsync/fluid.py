@@ -147,6 +147,10 @@ def fit_vogel(temperature_c, dynamic_viscosity):
     return float(a), float(b), float(c_kelvin)
 
 
+#: Scalar temperatures whose properties a :class:`Fluid` keeps (a frozen result: shared safely).
+PROPERTIES_KEPT = 4096
+
+
 class Fluid:
     """A fluid described by a property table and fitted against temperature.
 
@@ -198,6 +202,9 @@ class Fluid:
                 f"valid_range_c = {valid_range_c}: the viscosity fit diverges at "
                 f"{self.vogel[2] - _KELVIN:.1f} °C; the range must start above it"
             )
+        #: :meth:`properties` of the scalar temperatures asked for so far (one call's model build asks several
+        #: times at one temperature; a study a few thousand times at its levels).
+        self._properties_at: dict[float, FluidProperties] = {}
         self.density_line = np.polyfit(temperature_c, columns["density"], 1)
         self.surface_tension_line = np.polyfit(temperature_c, columns["surface_tension"], 1)
         for label, line in (("density", self.density_line), ("surface_tension", self.surface_tension_line)):
@@ -221,6 +228,11 @@ class Fluid:
         ValueError
             If any temperature lies outside :attr:`valid_range_c`.
         """
+        scalar = isinstance(temperature_c, (float, int)) and not isinstance(temperature_c, bool)
+        if scalar:
+            known = self._properties_at.get(float(temperature_c))
+            if known is not None:
+                return known
         low, high = self.valid_range_c
         temperature = check.in_range("temperature_c", temperature_c, low, high, "°C (the fluid table's validity range)")
         density = np.polyval(self.density_line, temperature)
@@ -232,7 +244,7 @@ class Fluid:
 
         fitted_low, fitted_high = self.fitted_range_c
         outside = (temperature < fitted_low) | (temperature > fitted_high)
-        return FluidProperties(
+        properties = FluidProperties(
             temperature_c=shaped(temperature),
             density=shaped(density),
             dynamic_viscosity=shaped(viscosity),
@@ -240,6 +252,11 @@ class Fluid:
             surface_tension=shaped(surface_tension),
             extrapolated=bool(outside) if np.ndim(outside) == 0 else outside,
         )
+        if scalar:
+            if len(self._properties_at) >= PROPERTIES_KEPT:
+                self._properties_at.clear()
+            self._properties_at[float(temperature_c)] = properties
+        return properties
 
     def extrapolation_reason(self) -> str:
         """Why a property outside :attr:`fitted_range_c` is an extrapolation (the sentence results carry)."""

@@ -23,11 +23,8 @@ from dctsync.drag_model import (
 from dctsync.drag_table import (
     net_drag,
 )
+from dctsync._errors import NoEquilibriumError  # noqa: F401  (raised here; re-exported)
 from dctsync.transmission import Transmission
-
-
-class NoEquilibriumError(ValueError):
-    """The drags on the target side balance at no speed (no free-wheeling speed exists)."""
 
 
 @numba.njit(cache=True)

@@ -29,6 +29,7 @@ from importlib import resources
 import numba
 import numpy as np
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as check
 
 #: The materials of ``data/cone_materials.toml``, the values ``Synchroniser.cone_material`` allows.
@@ -232,7 +233,7 @@ def _linear_decay_peak_kernel(initial_heat_flux, duration, effusivity):
     return (2.0 * math.sqrt(2.0) / 3.0) * initial_heat_flux * math.sqrt(duration / math.pi) / effusivity
 
 
-_linear_decay_peak = numba.vectorize(["float64(float64, float64, float64)"], cache=True)(_linear_decay_peak_kernel)
+_linear_decay_peak = lazy_vectorize(["float64(float64, float64, float64)"])(_linear_decay_peak_kernel)
 
 
 def linear_decay_peak_temperature_rise(initial_heat_flux, duration, effusivity):
@@ -267,7 +268,7 @@ def _bulk_temperature_rise_kernel(heat, mass, specific_heat):
     return heat / (mass * specific_heat)
 
 
-_bulk_temperature_rise = numba.vectorize(["float64(float64, float64, float64)"], cache=True)(_bulk_temperature_rise_kernel)
+_bulk_temperature_rise = lazy_vectorize(["float64(float64, float64, float64)"])(_bulk_temperature_rise_kernel)
 
 
 def bulk_temperature_rise(heat, mass, specific_heat):

@@ -10,18 +10,19 @@ import os
 import re
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-import dctsync
 from dctsync._config import ConfigError, echo_path
+from dctsync._errors import NoEquilibriumError
 from dctsync._files import FileSet, WriteError
-from dctsync.reflection import NoEquilibriumError
-from dctsync.transmission import Transmission, reference_transmission
+
+if TYPE_CHECKING:  # the models load when a command runs, not for --help or --version
+    from dctsync.transmission import Transmission
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="Drag torque at the synchronisers of a wet dual clutch transmission, and "
@@ -79,6 +80,8 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
 
 
 def _transmission(path: Optional[Path]) -> Transmission:
+    from dctsync.transmission import Transmission, reference_transmission
+
     if _reference_as_none(path) is None:
         return reference_transmission()
     return Transmission.from_toml(path, what="--transmission")

@@ -27,7 +27,6 @@ from dctsync.cli.common import (
     app,
     console,
 )
-from dctsync.transmission import Transmission
 
 
 @app.command(context_settings={"allow_extra_args": True}, short_help="Density, viscosity and surface tension of the ATF.")
@@ -77,6 +76,7 @@ def input_schema(kind: str) -> dict:
     from dctsync.design.spec import SizingSpec
     from dctsync.fmu.table import Grid
     from dctsync.sweep.study import Study
+    from dctsync.transmission import Transmission
 
     models = {"transmission": Transmission, "study": Study, "sizing": SizingSpec, "fmu-grid": Grid}
     return models[kind].model_json_schema()

@@ -5,7 +5,7 @@ clutches' drag on the idling engine.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.markup import escape
@@ -30,8 +30,9 @@ from dctsync.cli.common import (
     app,
     console,
 )
-from dctsync.reflection import COMPONENT_LABELS, COMPONENTS, RPM, check_sleeve_speed_rpm
-from dctsync.transmission import Transmission
+
+if TYPE_CHECKING:  # the models load when a command runs, not for --help or --version
+    from dctsync.transmission import Transmission
 
 
 @app.command(short_help="Drag at the target synchroniser; free-wheeling speed.")
@@ -49,6 +50,7 @@ def drag(target: Optional[int] = typer.Option(None, "--target", help="Gear being
 
     Example: 'dctsync drag --target 3 --engaged 4 --temperature 40 --plot drag.png'.
     """
+    from dctsync.reflection import COMPONENT_LABELS, COMPONENTS, RPM, check_sleeve_speed_rpm
     from dctsync.studies.drag_tables import TEMPERATURES_C, all_shift_drag, drag_curve
 
     inputs = [("--transmission", transmission)]

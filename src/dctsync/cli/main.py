@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 
@@ -16,6 +16,7 @@ except ImportError:  # pragma: no cover
     from click import exceptions as click_exceptions
 
 from dctsync._config import ConfigError, echo, echo_path, problem_line, range_text
+from dctsync._errors import NoEquilibriumError
 from dctsync._files import WriteError
 from dctsync.cli.common import (
     _ARGV,
@@ -26,13 +27,15 @@ from dctsync.cli.common import (
     app,
     errors,
 )
-from dctsync.reflection import NoEquilibriumError
-from dctsync.transmission import Transmission, reference_transmission
+
+if TYPE_CHECKING:  # the models load when a command runs, not for --help or --version
+    from dctsync.transmission import Transmission
 
 
 def _schema_range(path: str) -> str:
     """What a transmission field's refusal allows: ``between 0 and 0.2 s`` (and the range's note)."""
     from dctsync._config import range_note
+    from dctsync.transmission import Transmission
 
     extra = Transmission._range_of(path)
     return f"{range_text(extra)}{range_note(extra)}"
@@ -49,6 +52,7 @@ def _numeric_options(argv=()) -> dict:
     """Each numeric option and what it allows, for the refusal of a value that is not a number: the words
     of the function the command calls, for the transmission it names (the reference by default)."""
     from dctsync import operating
+    from dctsync.transmission import reference_transmission
     from dctsync.reflection import SLEEVE_SPEED_RANGE_RPM
     from dctsync.shift import (
         DOG_ALIGNMENT_ALLOWED,

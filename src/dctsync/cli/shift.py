@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.markup import escape
@@ -32,7 +32,9 @@ from dctsync.cli.common import (
     console,
     errors,
 )
-from dctsync.transmission import Transmission
+
+if TYPE_CHECKING:  # the models load when a command runs, not for --help or --version
+    from dctsync.transmission import Transmission
 
 
 @app.command(short_help="Simulate one synchroniser engagement (phases I-VI).")

@@ -25,7 +25,8 @@ The pattern every model follows
    in SI (speeds in rad/s) in the same positional order as the public function, with no argument
    checks. The compiled engine calls these directly from its own njit code.
 2. A ``numba.vectorize`` ufunc with an explicit float64 signature (``cache=True``) that calls the
-   kernel, so numpy broadcasting and the loop happen in compiled code.
+   kernel, so numpy broadcasting and the loop happen in compiled code; declared with
+   :func:`dctsync._ufuncs.lazy_vectorize`, it is built on its first call, not at import.
 3. A public front end with the documented name and keywords, which checks every argument with
    :mod:`dctsync._validation` (``ValueError`` naming the argument, its value and what is
    allowed; NaN refused), evaluates the ufunc over the broadcast inputs and returns a Python

@@ -28,6 +28,7 @@ import math
 import numba
 import numpy as np
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag import harris_tables as tables
 from dctsync.drag.powers import positive_power
@@ -92,7 +93,7 @@ def _bearing_drag_harris_kernel(speed, kinematic_viscosity, pitch_diameter, f0, 
     return _bearing_drag_harris_speed(speed, viscous, low_speed, load_term, threshold)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64, float64)"])
 def _bearing_drag_harris_ufunc(speed, kinematic_viscosity, pitch_diameter, f0, load, f1):
     return _bearing_drag_harris_kernel(speed, kinematic_viscosity, pitch_diameter, f0, load, f1)
 

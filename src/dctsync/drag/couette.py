@@ -18,6 +18,7 @@ import math
 
 import numba
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.variant import DEFAULT_VARIANT, PAPER, variant_code
 
@@ -47,7 +48,7 @@ def _concentric_shaft_drag_kernel(slip_speed, inner_radius, outer_radius, length
     return 4.0 * math.pi * dynamic_viscosity * wetted * slip_speed * r1s * r2s / (r2s - r1s)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64, float64)"])
 def _concentric_shaft_drag_ufunc(slip_speed, inner_radius, outer_radius, length, dynamic_viscosity, variant):
     return _concentric_shaft_drag_kernel(slip_speed, inner_radius, outer_radius, length, dynamic_viscosity, variant)
 

@@ -28,6 +28,7 @@ import math
 
 import numba
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.variant import DEFAULT_VARIANT, PAPER, variant_code
 
@@ -71,12 +72,12 @@ def _mesh_drag_iso14179_kernel(pinion_torque, friction_coefficient, helix_angle,
     return friction_coefficient * pinion_torque * cos_b * cos_b / mechanical_advantage
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64, float64, float64)"])
 def _mesh_mechanical_advantage_ufunc(u, alpha, ro1, rw1, ro2, rw2, variant):
     return _mesh_mechanical_advantage_kernel(u, alpha, ro1, rw1, ro2, rw2, variant)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64)"])
 def _mesh_drag_iso14179_ufunc(torque, f, beta, m):
     return _mesh_drag_iso14179_kernel(torque, f, beta, m)
 

@@ -56,6 +56,7 @@ import math
 
 import numba
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.powers import positive_power
 from dctsync.drag.variant import DEFAULT_VARIANT, PAPER, variant_code
@@ -178,17 +179,17 @@ def _windage_drag_from_tooth_term_kernel(speed, pitch_radius, density, kinematic
 _SIG13 = "float64(" + ", ".join(["float64"] * 13) + ")"
 
 
-@numba.vectorize([_SIG13], cache=True)
+@lazy_vectorize([_SIG13])
 def _windage_drag_diab_ufunc(speed, r, b, z, alpha, x_a, rho, nu, xi, re_c, k_lam, k_turb, variant):
     return _windage_drag_diab_kernel(speed, r, b, z, alpha, x_a, rho, nu, xi, re_c, k_lam, k_turb, variant)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64)"])
 def _windage_face_coefficient_ufunc(reynolds, re_c, k_lam, k_turb, variant):
     return _windage_face_coefficient_kernel(reynolds, re_c, k_lam, k_turb, variant)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64, float64)"])
 def _windage_tooth_coefficient_ufunc(r, b, z, alpha, x_a, xi):
     return _windage_tooth_coefficient_kernel(r, b, z, alpha, x_a, xi)
 
