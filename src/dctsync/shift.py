@@ -252,8 +252,8 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
         reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_Deferred(_events, C), metrics=_Deferred(_metrics, row),
         extrapolation_reasons=list(prepared.notes), thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
         force_profile=_force_profile_copy(prepared.force_profile), drag_surrogate_bound_nm=bound,
-        open_clutch=cooling.film_summary(model, transmission, P, C, prepared.initial_speed, final_state,
-                                         prepared.open_flow_l_min, prepared.flow_changes),
+        open_clutch=_Deferred(cooling.film_summary, model, transmission, P, C, prepared.initial_speed, final_state,
+                              prepared.open_flow_l_min, prepared.flow_changes),
     )
     if record:
         result.trace = _trace(model, P, C, times[:n], states[:n], phases[:n], drag is not None,

@@ -38,8 +38,8 @@ class _Deferred:
 class _OnAccess:
     """A dataclass field (list or dict) that may be given as a :class:`_Deferred`, built when first read.
 
-    :func:`simulate_shift` gives its events and metrics so: building their dicts is half of its Python
-    time, which a caller that reads neither (a timing loop, a search on the outcome) never pays. Read,
+    :func:`simulate_shift` gives its events, metrics and open-clutch summary so: building their dicts is
+    most of its Python time, which a caller that reads none (a timing loop, a search on the outcome) never pays. Read,
     compared, copied or pickled, the field is the plain value it always was; omitted (or None), an empty one.
     """
 
@@ -87,7 +87,7 @@ class ShiftResult:
     drag_surrogate_bound_nm: float | None = None
     #: The open clutch's oil in this shift (:func:`dctsync.cooling.film_summary`): its pack, film model, flow
     #: at the start and changes, the oil share of its gaps at the start and the end, the film's time constant.
-    open_clutch: dict = field(default_factory=dict)
+    open_clutch: dict = _OnAccess(dict)
 
     def resample(self, dt_s: float):
         """The trace on a fixed time step, with the event rows kept (a DataFrame).
