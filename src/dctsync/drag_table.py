@@ -352,8 +352,7 @@ def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
     return total
 
 
-@numba.njit(cache=True, inline="always")
-def net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, on_idler, target_cone, scratch):
+def _net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, on_idler, target_cone, scratch):
     """Net reflected drag at the target idler [N m] (positive accelerates it).
 
     ``params`` is the drag table (:func:`fold_drag_table`): its folded terms are evaluated, each by
@@ -363,15 +362,22 @@ def net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, o
     open clutch's film state r_f^2 [m^2] where the engine integrates it, NaN for the steady film (a
     surrogate, built for the steady film, is used only then).
     """
-    if params.shape[0] == kind.shape[0]:
-        return _bare_net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, on_idler, target_cone,
-                              scratch)
+    if params.shape[0] == kind.shape[0]:  # bool(): a Literal[bool] argument would compile _bare_net_drag again
+        return _bare_net_drag(omega, cone_torque, bool(target_cone_film), film, kind, dk, dc, params, on_idler,
+                              target_cone, scratch)
     head = kind.shape[0]
     if (params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]
             and film != film):
         return _surrogate_drag(omega, cone_torque, target_cone_film, params, head)
     # (outside the surrogate's range the exact terms; its header and panel rows are skipped there)
     return _folded_net_drag(omega, cone_torque, target_cone_film, film, head, params)
+
+
+#: :func:`_net_drag` inlined into the engine's drag (every step evaluates it).
+net_drag = numba.njit(inline="always")(_net_drag)
+#: :func:`_net_drag` compiled once and called, for the free-wheeling speed's root search and the surrogate's
+#: nodes: inlined at each of their call sites it compiled the whole drag again (issue 22's compile time).
+net_drag_call = numba.njit(cache=True)(_net_drag)
 
 
 @numba.njit(cache=True, inline="always")

@@ -100,6 +100,7 @@ from dctsync.drag_table import (  # noqa: F401
     _element_torque,
     fold_drag_tables,
     net_drag,
+    net_drag_call,
     reflected_element_torques,
 )
 from dctsync.free_wheel import (  # noqa: F401

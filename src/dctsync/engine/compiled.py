@@ -41,6 +41,8 @@ from dctsync.engine.quadrature import speed_matching
 # The model's own rhs, guards and observe, inlined into the step loop by numba (the same Python
 # functions, one copy of the model): a call of a compiled function counts a reference of every
 # array it passes (atomic operations), and rhs alone passes eleven, six times a step.
+# Only the steps inline it: at the start and after a transition (a few times a run) rhs is called, since every
+# inlined copy compiles the whole drag again (issue 22: most of a first run's compile time).
 _rhs = numba.njit(inline="always")(rhs.py_func)
 _guards = numba.njit(inline="always")(guards.py_func)
 _observe = numba.njit(inline="always")(observe.py_func)
@@ -78,8 +80,7 @@ _P = np.array([
 ])
 
 
-@numba.njit(cache=True, inline="always")
-def _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f, y_new, error):
+def _step_body(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f, y_new, error):
     """One Dormand–Prince step of length ``h`` from ``(t, y)`` with ``k[0] = f(t, y)`` given.
 
     Fills ``y_new``, ``error`` and ``k[6] = f(t + h, y_new)`` (first-same-as-last); returns the
@@ -104,6 +105,12 @@ def _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scr
         y_new[i] = stage[i]  # the 7th stage is the 5th-order solution (_A[6] == _B)
         error[i] = err
     return drag
+
+
+#: One step, inlined into the step loop; :data:`_step_retake`, the same compiled once and called, retakes a step
+#: to an event (a few times a run): a second inlined copy compiled the whole drag again (issue 22).
+_step = numba.njit(inline="always")(_step_body)
+_step_retake = numba.njit(cache=True)(_step_body)
 
 
 @numba.njit(cache=True, inline="always")
@@ -197,7 +204,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     g_work = np.empty(N_GUARDS)
     t = min(P[P_START_TIME], 0.0)
     h = 1e-4
-    drag = _rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+    drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
     for i in range(N_STATE):
         k[0, i] = f[i]
     for _ in range(MAX_STEPS):
@@ -242,10 +249,10 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             _observe(phase, t, y, f, drag, P, C)
             if record:
                 n_records = record_row(t, y, phase, times, states, phases, n_records)
-            phase = transition(phase, 1, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
+            phase = transition(phase, int(1), t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
             if phase < 0:
                 return -phase, C, y, times, states, phases, n_records
-            drag = _rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+            drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
             for i in range(N_STATE):
                 k[0, i] = f[i]
             h = min(h, 1e-4)
@@ -259,8 +266,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         lo, hi = 0.0, h
         step = min(best * h + 0.5 * EVENT_TIME_TOLERANCE, h)
         for _attempt in range(60):
-            drag_new = _step(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage,
-                             f, y_new, error)
+            drag_new = _step_retake(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k,
+                                    stage, f, y_new, error)
             _guards(phase, t + step, y_new, P, C, g_work)
             value = g_work[fired]
             if value > 0.0:
@@ -289,7 +296,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         _observe(phase, t, y, f, drag_new, P, C)
         if record:
             n_records = record_row(t, y, phase, times, states, phases, n_records)
-        nxt = transition(phase, fired, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
+        nxt = transition(phase, int(fired), t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
         if nxt < 0:
             return -nxt, C, y, times, states, phases, n_records
         phase = nxt
@@ -298,7 +305,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                                                  record, times, states, phases, n_records)
             if phase < 0:
                 return -phase, C, y, times, states, phases, n_records
-        drag = _rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
+        drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
         for i in range(N_STATE):
             k[0, i] = f[i]
         h = min(h, 1e-4)

@@ -270,8 +270,7 @@ def sleeve_contact_force(phase, t, y, dy, P):
     return 0.0
 
 
-@numba.njit(cache=True, inline="always")
-def drag_torque(omega, cone_torque, cone_film, clutch_film, P, kind, dk, dc, params, on_idler, target_cone, scratch):
+def _drag_torque(omega, cone_torque, cone_film, clutch_film, P, kind, dk, dc, params, on_idler, target_cone, scratch):
     """Net drag at the target idler [N m]: the transmission's, or the constant of ``P``.
 
     ``cone_film``: the target's own cones are unloaded (:func:`phase_film`); ``clutch_film``: the open clutch's
@@ -280,6 +279,14 @@ def drag_torque(omega, cone_torque, cone_film, clutch_film, P, kind, dk, dc, par
     if P[P_CONSTANT_FLAG] != 0.0:
         return P[P_CONSTANT_DRAG]
     return net_drag(omega, cone_torque, cone_film, clutch_film, kind, dk, dc, params, on_idler, target_cone, scratch)
+
+
+#: :func:`_drag_torque` inlined where every step evaluates it (the right-hand side, the quadrature's integrands).
+drag_torque = numba.njit(inline="always")(_drag_torque)
+#: :func:`_drag_torque` compiled once and called where a run evaluates it a few times (the transitions, the stall
+#: scan, the peak drag): inlined there, each call site compiled the whole drag again, which was most of a first
+#: run's compile time (issue 22; ``benchmarks/compile_profile.py``), for no speed a run could measure.
+drag_torque_call = numba.njit(cache=True)(_drag_torque)
 
 
 @numba.njit(cache=True)
@@ -425,14 +432,16 @@ def _flank_depth(alignment, P):
     return P[P_R_DOG] / P[P_TAN_DOG] * from_apex * P[P_PITCH]
 
 
-@numba.njit(cache=True)
+# _finish and _enter are inlined: called with constants (a Literal[int] each to numba), each call site
+# would otherwise compile a copy of its own.
+@numba.njit(inline="always")
 def _finish(C, t, outcome, reason):
     C[C_REASON] = reason
     C[C_END_TIME] = t
     return -outcome
 
 
-@numba.njit(cache=True)
+@numba.njit(inline="always")
 def _enter(phase, t, y, C):
     C[C_THETA_ENTRY] = y[THETA]
     for i in range(N_GUARDS):
@@ -587,7 +596,8 @@ def transition(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_
     taken at once, at the same instant, until none does.
     """
     for _ in range(MAX_ENTRY_EVENTS):
-        phase = _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
+        # int(): a constant phase or guard (Literal[int] to numba) would compile _take once per value
+        phase = _take(int(phase), int(guard), t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
         if phase < 0:
             return phase
         guard = _guard_at_entry(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
@@ -648,7 +658,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
     if guard == 0:
         if phase == SPEED_MATCHING:
             cone = C[C_CONE_DIRECTION] * P[P_CONE] * fraction
-            drag = drag_torque(y[OMEGA], cone, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+            drag = drag_torque_call(y[OMEGA], cone, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
             if C[C_CONE_DIRECTION] * (cone + drag) < STALL_FRACTION * P[P_CONE] * fraction:
                 return _finish(C, t, NO_SYNCHRONISATION, STALL_REASON)
         return _finish(C, t, TIMEOUT, 8)
@@ -667,7 +677,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
             return _finish(C, t, NO_BLOCKING, 5)
         C[C_RING_IMPACT_ENERGY] = 0.5 * P[P_MASS] * y[V] * y[V]
         y[V] = 0.0
-        drag = drag_torque(y[OMEGA], 0.0, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+        drag = drag_torque_call(y[OMEGA], 0.0, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
         if slip > 0.0 or (slip == 0.0 and drag > 0.0):
             direction = -1.0
         else:
@@ -679,7 +689,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         # The torque toward synchronism grows with the force (the mesh loses less than it carries): a
         # stall at the largest force the actuator will still reach is a stall for the rest of the run.
         cone = direction * P[P_CONE] * largest_force_fraction_ahead(t, P)
-        drag = drag_torque(y[OMEGA], cone, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+        drag = drag_torque_call(y[OMEGA], cone, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
         C[C_PEAK_DRAG] = abs(drag)
         if dynamic:
             # The drag depends on the film as well as the speed, and the film moves: a stall is certain at the
@@ -707,7 +717,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         direction = C[C_CONE_DIRECTION]
         y[OMEGA] = P[P_SLEEVE_SPEED]  # the guard located slip = 0
         index = P[P_INDEX] * fraction  # the static cone and index torques at the force of this instant
-        drag = drag_torque(y[OMEGA], direction * index, False, film, P, kind, dk, dc, params, on_idler, target_cone,
+        drag = drag_torque_call(y[OMEGA], direction * index, False, film, P, kind, dk, dc, params, on_idler, target_cone,
                            scratch)
         if abs(drag) > P[P_CONE_STATIC] * fraction and direction * drag < 0.0:
             return _finish(C, t, BLOCK_OUT, 3)
@@ -777,12 +787,12 @@ def _stall_speed(omega_start, direction, cone, entry_drag, P, kind, dk, dc, para
     peak = max(0.0, abs(entry_drag))
     for i in range(1, PEAK_SAMPLES - 1):
         omega = _sample_speed(omega_start, sleeve, i)
-        drag = drag_torque(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+        drag = drag_torque_call(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
         if direction * (cone + drag) <= 0.0:
             return omega, np.nan
         peak = max(peak, abs(drag))
     last = _sample_speed(omega_start, sleeve, PEAK_SAMPLES - 1)
-    drag = drag_torque(last, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+    drag = drag_torque_call(last, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
     return np.nan, max(peak, abs(drag))
 
 
@@ -797,9 +807,9 @@ def _certain_stall(omega_start, direction, cone, P, C, kind, dk, dc, params, on_
     sleeve = P[P_SLEEVE_SPEED]
     for i in range(PEAK_SAMPLES):
         omega = _sample_speed(omega_start, sleeve, i)
-        dry = direction * (cone + drag_torque(omega, cone, False, 0.0, P, kind, dk, dc, params, on_idler, target_cone,
+        dry = direction * (cone + drag_torque_call(omega, cone, False, 0.0, P, kind, dk, dc, params, on_idler, target_cone,
                                               scratch))
-        wet = direction * (cone + drag_torque(omega, cone, False, full, P, kind, dk, dc, params, on_idler, target_cone,
+        wet = direction * (cone + drag_torque_call(omega, cone, False, full, P, kind, dk, dc, params, on_idler, target_cone,
                                               scratch))
         if max(dry, wet) <= 0.0:
             return True
@@ -817,7 +827,7 @@ def _peak_drag(omega_start, omega_end, cone, P, kind, dk, dc, params, on_idler, 
     peak = 0.0
     for i in range(PEAK_SAMPLES):
         omega = _sample_speed(omega_start, omega_end, i)
-        peak = max(peak, abs(drag_torque(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone,
+        peak = max(peak, abs(drag_torque_call(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone,
                                          scratch)))
     return peak
 

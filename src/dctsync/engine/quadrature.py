@@ -202,13 +202,14 @@ def _panel(a, b, wide, cone, fraction, P, kind, dk, dc, params, on_idler, target
         xk, wk, wg = _XK15, _WK15, _WG7
     centre = 0.5 * (a + b)
     half = 0.5 * (b - a)
-    least = _integrands(centre, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, 0)
-    for i in range(1, xk.size):
-        offset = half * xk[i]
-        least = min(least, _integrands(centre - offset, cone, fraction, P, kind, dk, dc, params, on_idler,
-                                       target_cone, scratch, nodes, 2 * i - 1))
-        least = min(least, _integrands(centre + offset, cone, fraction, P, kind, dk, dc, params, on_idler,
-                                       target_cone, scratch, nodes, 2 * i))
+    # One call site of the inlined integrands (each site compiles the whole drag): node 0 the centre, then
+    # centre - offset_i and centre + offset_i for i = 1, 2, ... in that order, as rows 2i - 1 and 2i.
+    least = np.inf
+    for row in range(2 * xk.size - 1):
+        i = (row + 1) // 2
+        omega = centre if row == 0 else (centre - half * xk[i] if row % 2 == 1 else centre + half * xk[i])
+        value = _integrands(omega, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes, row)
+        least = value if row == 0 else min(least, value)
     for j in range(N_INTEGRALS):
         kronrod = wk[0] * nodes[0, j]
         magnitude = wk[0] * abs(nodes[0, j])
@@ -256,7 +257,7 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
             a, b = edges[n_edges - 1 - p], edges[n_edges - 2 - p]
         stack_a[top], stack_b[top] = a, b
         least = _panel(a, b, abs(b - a) > WIDE_PANEL * span, cone, fraction, P, kind, dk, dc, params, on_idler,
-                       target_cone, scratch, nodes, stack, top)
+                       target_cone, scratch, nodes, stack, int(top))  # int(): numba may type top as Literal[int](0)
         evaluated += 1
         if not least > floor:
             return -1
@@ -287,7 +288,7 @@ def _integrate(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
         for lo, hi in ((middle, b), (a, middle)):  # the far half first: the near one ends on top
             stack_a[top], stack_b[top] = lo, hi
             least = _panel(lo, hi, wide, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes,
-                           stack, top)
+                           stack, int(top))
             evaluated += 1
             if not least > floor:
                 return -1
@@ -313,8 +314,8 @@ def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, ki
         for part in range(parts):
             lo = a + (b - a) * part / parts
             hi = b if part == parts - 1 else a + (b - a) * (part + 1) / parts
-            _panel(lo, hi, False, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, nodes,
-                   result, 0)
+            _panel(lo, hi, bool(False), cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch,
+                   nodes, result, int(0))  # bool(), int(): a literal argument would compile _panel again
             time += result[0, 0]
             row[OMEGA] = hi
             row[THETA] += result[0, 1]
@@ -371,9 +372,9 @@ def speed_matching(t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scra
     y[DRAG_INT] += totals[3]
     y[SLIP_DRAG_INT] += totals[4]
     rate = np.empty(N_STATE)
-    drag = rhs(SPEED_MATCHING, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, rate)
-    observe(SPEED_MATCHING, t, y, rate, drag, P, C)
+    phase = int(SPEED_MATCHING)  # int(): a constant (Literal[int]) argument would compile rhs and transition again
+    drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, rate)
+    observe(phase, t, y, rate, drag, P, C)
     if record:
-        n_records = record_row(t, y, SPEED_MATCHING, times, states, phases, n_records)
-    return transition(SPEED_MATCHING, 1, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch), t, \
-        n_records
+        n_records = record_row(t, y, phase, times, states, phases, n_records)
+    return transition(phase, int(1), t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch), t, n_records

@@ -41,7 +41,7 @@ from dctsync.reflection import (
     fold_drag_tables,
     free_wheel_root,
     film_term_row,
-    net_drag,
+    net_drag_call,
     part_kinematics,
 )
 
@@ -50,8 +50,8 @@ try:  # the free-wheel search solve_free_wheel uses (the stable balance reached 
 except ImportError:  # pragma: no cover - older reflection: Brent on the whole bracket
     @numba.njit(cache=True)
     def _free_wheel(locked, low, high, kind, dk, dc, params, on_idler, target_cone, scratch):
-        if kind.shape[0] == 0 or (net_drag(low, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0
-                                  and net_drag(high, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0):
+        if kind.shape[0] == 0 or (net_drag_call(low, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0
+                                  and net_drag_call(high, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0):
             return locked, 0.0, 3
         return free_wheel_root(low, high, kind, dk, dc, params, on_idler, target_cone, scratch)
 from dctsync.shift import shift_parameters
@@ -397,8 +397,10 @@ def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
         _, first, which = np.unique(temperature + 1j * speed, return_index=True, return_inverse=True)
     if inputs is None or first.size == n:
         every = np.arange(n, dtype=np.int64)
+        # dc copied: for one row the broadcast is contiguous already, and read-only, which numba compiles as a type
+        # of its own (the whole engine again)
         return DragCases(which=every, first=every, tables=np.ascontiguousarray(tables),
-                         dc=np.ascontiguousarray(dc_all), locked=columns[0], low=columns[1], high=columns[2])
+                         dc=np.array(dc_all, order="C"), locked=columns[0], low=columns[1], high=columns[2])
     return DragCases(which=which.reshape(-1).astype(np.int64), first=first.astype(np.int64),
                      tables=np.ascontiguousarray(tables[first]), dc=np.ascontiguousarray(dc_all[first]),
                      locked=columns[0][first], low=columns[1][first], high=columns[2][first])
