@@ -13,14 +13,8 @@ import math
 from dctsync._text import markdown_escape
 from dctsync.shift import NOT_APPLICABLE, phase_reached, undefined_reason
 from dctsync.studies import calibration, sensitivity
-from dctsync.studies.claims import (
-    CLAIMS,
-    VERDICTS,
-    Evidence,
-    is_calibrated,
-    variant_change_explanation,
-    verdict_of,
-)
+from dctsync.studies.claims import CLAIMS, VERDICTS, variant_change_explanation, verdict_of
+from dctsync.studies.evidence import Evidence, is_calibrated
 from dctsync.transmission import Transmission
 
 TEMPERATURES_C = (-20.0, 0.0, 40.0, 60.0)

@@ -23,7 +23,8 @@ from dctsync.reflection import (
 )
 from dctsync.shift import DESIGN_DRAG, ShiftResult
 from dctsync.studies import sensitivity
-from dctsync.studies.claims import (
+from dctsync.studies.comparison import OTHER_VARIANT, TEMPERATURES_C, VARIANTS
+from dctsync.studies.evidence import (
     DOWNSHIFT,
     UPSHIFT,
     case_key,
@@ -35,7 +36,6 @@ from dctsync.studies.claims import (
     opposing,
     speed_matching_rows,
 )
-from dctsync.studies.comparison import OTHER_VARIANT, TEMPERATURES_C, VARIANTS
 
 FIGURE_STEMS = (
     "fig03_sync_time", "fig04_sync_energy", "fig05_assumed_vs_simulated_drag", "fig06_upshift_drag",

@@ -166,8 +166,8 @@ def provenance_section(info: dict) -> str:
 
 def key_findings(evidence, rows) -> list[str]:
     """The report's key findings, each a sentence computed from the results (no number is written by hand)."""
-    from dctsync.studies.claims import DOWNSHIFT, STUDY_TEMPERATURE_C, case_key
     from dctsync.studies.comparison import FIGURE_VARIANT, TEMPERATURES_C, VARIANTS, tally_text
+    from dctsync.studies.evidence import DOWNSHIFT, STUDY_TEMPERATURE_C, case_key
 
     findings = []
     for variant in VARIANTS:
@@ -239,8 +239,8 @@ TALLY_COLUMNS = ("agrees", "partly", "differs", "calibrated", "context", "fragil
 
 def _finding_section(rows, evidence) -> str:
     """The report's lead: the tally per variant and the rows whose verdict changes between them."""
-    from dctsync.studies.claims import D0, engagement_ms
     from dctsync.studies.comparison import VARIANTS, tally
+    from dctsync.studies.evidence import D0, engagement_ms
 
     changed = [row for row in rows if row["changes"]]
     parts = ['<h2 id="finding">The finding: the paper\'s conclusions on its own equations and on the corrected physics</h2>',

@@ -42,21 +42,7 @@ from dctsync._text import command
 from dctsync.cooling import FIRST_REPRODUCTION_CLUTCHES
 from dctsync.shift import DESIGN_DRAG
 from dctsync.studies import calibration, sensitivity
-from dctsync.studies.claims import (
-    CLAIMS,
-    DOWNSHIFT,
-    PAPER_UPSHIFT_START_RPM,
-    STUDY_TEMPERATURE_C,
-    UPSHIFT,
-    Case,
-    Evidence,
-    case_key,
-    component_means,
-    kind_of,
-    opposing,
-    run_cases,
-    verdict_of,
-)
+from dctsync.studies.claims import CLAIMS, verdict_of
 from dctsync.studies.comparison import (  # noqa: F401  (re-exported: the comparison's names as they were here)
     CALIBRATION_TARGETS,
     FIGURE_VARIANT,
@@ -74,6 +60,19 @@ from dctsync.studies.comparison import (  # noqa: F401  (re-exported: the compar
     tally,
     tally_text,
     verdict_label,
+)
+from dctsync.studies.evidence import (
+    DOWNSHIFT,
+    PAPER_UPSHIFT_START_RPM,
+    STUDY_TEMPERATURE_C,
+    UPSHIFT,
+    Case,
+    Evidence,
+    case_key,
+    component_means,
+    kind_of,
+    opposing,
+    run_cases,
 )
 from dctsync.studies.figures import (  # noqa: F401  (re-exported: the figures' names as they were here)
     BEYOND_STEMS,

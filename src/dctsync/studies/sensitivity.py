@@ -32,24 +32,38 @@ import pandas as pd
 
 from dctsync.reflection import COMPONENT_LABELS
 from dctsync.studies import claims as cl
+from dctsync.studies.evidence import (
+    D0,
+    D40,
+    D60,
+    DOWNSHIFT,
+    PAPER_UPSHIFT_START_RPM,
+    U40,
+    U1300,
+    UPSHIFT,
+    Case,
+    Evidence,
+    engagement_ms,
+    run_cases,
+)
 from dctsync.transmission import Transmission
 
 RELATIVE_STEP = 0.20
 CASES = (
-    cl.Case(cl.D40, cl.DOWNSHIFT, 40.0),
-    cl.Case(cl.D0, cl.DOWNSHIFT, 0.0, start_from=cl.D40),
-    cl.Case(cl.D60, cl.DOWNSHIFT, 60.0, start_from=cl.D40),
-    cl.Case(cl.U40, cl.UPSHIFT, 40.0),
-    cl.Case(cl.U1300, cl.UPSHIFT, 40.0, cl.PAPER_UPSHIFT_START_RPM),
+    Case(D40, DOWNSHIFT, 40.0),
+    Case(D0, DOWNSHIFT, 0.0, start_from=D40),
+    Case(D60, DOWNSHIFT, 60.0, start_from=D40),
+    Case(U40, UPSHIFT, 40.0),
+    Case(U1300, UPSHIFT, 40.0, PAPER_UPSHIFT_START_RPM),
 )
 #: Numeric headline results [s]: column, label, case key, metric (tables for people show them in ms).
 HEADLINES = (
-    ("speed_matching_4_3_40c_s", "4→3 speed matching, 40 °C", cl.D40, "speed_matching"),
-    ("engagement_4_3_40c_s", "4→3 engagement, 40 °C", cl.D40, "engagement"),
-    ("speed_matching_4_3_0c_s", "4→3 speed matching, 0 °C", cl.D0, "speed_matching"),
-    ("engagement_4_3_0c_s", "4→3 engagement, 0 °C", cl.D0, "engagement"),
-    ("speed_matching_3_4_40c_s", "3→4 speed matching, 40 °C", cl.U40, "speed_matching"),
-    ("engagement_3_4_40c_s", "3→4 engagement, 40 °C", cl.U40, "engagement"),
+    ("speed_matching_4_3_40c_s", "4→3 speed matching, 40 °C", D40, "speed_matching"),
+    ("engagement_4_3_40c_s", "4→3 engagement, 40 °C", D40, "engagement"),
+    ("speed_matching_4_3_0c_s", "4→3 speed matching, 0 °C", D0, "speed_matching"),
+    ("engagement_4_3_0c_s", "4→3 engagement, 0 °C", D0, "engagement"),
+    ("speed_matching_3_4_40c_s", "3→4 speed matching, 40 °C", U40, "speed_matching"),
+    ("engagement_3_4_40c_s", "3→4 engagement, 40 °C", U40, "engagement"),
 )
 #: Factors of the reduced study of ``--quick``: the drag sources and the actuator.
 QUICK_PREFIXES = ("clutches.", "gear_medium.", "mesh_friction_coefficient", "actuator.", "concentric_shafts.")
@@ -132,13 +146,13 @@ def factors(transmission: Transmission, quick: bool = False) -> list[Factor]:
     return result
 
 
-def headlines(evidence: cl.Evidence) -> dict:
+def headlines(evidence: Evidence) -> dict:
     """The headline results of one (perturbed or nominal) set of simulations."""
     row = {}
     for column, _, key, metric in HEADLINES:
         result = evidence[key]
         value = (result.metrics["speed_matching_time_s"] if metric == "speed_matching"
-                 else cl.engagement_ms(result) * 1e-3)
+                 else engagement_ms(result) * 1e-3)
         row[column] = value if math.isfinite(value) else math.inf  # never reached
     down = evidence.down
     row["largest_absolute"] = COMPONENT_LABELS[down["absolute_ranking"][0]]
@@ -146,9 +160,9 @@ def headlines(evidence: cl.Evidence) -> dict:
     return row
 
 
-def evidence_for(transmission: Transmission) -> cl.Evidence:
+def evidence_for(transmission: Transmission) -> Evidence:
     """The study's cases simulated on ``transmission`` (compiled engine, traces kept for the claims)."""
-    return cl.Evidence(transmission, cl.run_cases(transmission, CASES))
+    return Evidence(transmission, run_cases(transmission, CASES))
 
 
 def tested_claims() -> list:
