@@ -4,7 +4,8 @@ A study file (:mod:`.study`) says what to vary; :func:`run` computes every sampl
 the batch kernel (:mod:`.batch`), on local processes or a Dask cluster (:mod:`.runner`), streaming
 one table per chunk to a results folder whose manifest holds each chunk's row count and SHA-256
 (:mod:`.store`); :func:`report` turns a results folder into probabilities, distributions,
-sensitivities and plots (:mod:`.report`). See ``docs/sweeps.md``.
+sensitivities and plots (:mod:`.report`; the statistics are :mod:`.statistics`, the sensitivities
+:mod:`.sensitivity`). See ``docs/sweeps.md``.
 """
 
 from dctsync.sweep.runner import format_summary, run
