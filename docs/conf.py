@@ -42,9 +42,9 @@ myst_substitutions = {"release": release}
 # example abbreviated with "…" are fine; everything else fails the build.
 suppress_warnings = ["myst.header", "ref.citation", "misc.highlighting_failure"]
 #: The docstrings write an absolute value as the physics texts do, ``|dw|``; reST would read it as a
-#: substitution, so each such name stands for itself.
+#: substitution, so each such name (words, spaces, inner hyphens: ``|time-mean|``) stands for itself.
 ABSOLUTE_VALUES = sorted({name for source in (Path(__file__).resolve().parents[1] / "src" / "dctsync").rglob("*.py")
-                          for name in re.findall(r"(?<![|\w])\|([A-Za-z_](?:[\w ]*\w)?)\|(?![|\w])", source.read_text("utf-8"))})
+                          for name in re.findall(r"(?<![|\w])\|([A-Za-z_](?:[\w ]|-(?=\w))*(?<=\w))\|(?![|\w])", source.read_text("utf-8"))})
 rst_prolog = "\n".join(f".. |{name}| replace:: \\|{name}\\|" for name in ABSOLUTE_VALUES)
 
 

@@ -7,7 +7,7 @@ grouped by what they show, one module each:
 * :mod:`.legends`: legends that cover no data (:func:`place_legend`, :func:`covered_data`);
 * :mod:`.drag`: drag against speed (``dctsync drag``, ``dctsync components``);
 * :mod:`.engagement`: one engagement over time (``dctsync shift``, the paper's Figs 8-11 and 13);
-* :mod:`.study`: the paper's study across shifts and temperatures (Figs 3-7, 12, robustness);
+* :mod:`.reproduction`: the paper's study across shifts and temperatures (Figs 3-7, 12, robustness);
 * :mod:`.sizing`: a sizing's feasible region (``dctsync size``).
 
 Every figure function and constant is offered here too, as ``dctsync.plots.<name>``.
@@ -40,12 +40,7 @@ from dctsync.plots.legends import (  # noqa: E402, F401
     data_artists,
     place_legend,
 )
-from dctsync.plots.sizing import (  # noqa: E402, F401
-    REGION_COLOURS,
-    REGION_NAMES,
-    sizing_region,
-)
-from dctsync.plots.study import (  # noqa: E402, F401
+from dctsync.plots.reproduction import (  # noqa: E402, F401
     TEMPERATURE_COLOURS,
     TORNADO_COLOURS,
     TORNADO_FACTORS,
@@ -55,6 +50,11 @@ from dctsync.plots.study import (  # noqa: E402, F401
     shift_colours,
     temperature_figure,
     tornado_figure,
+)
+from dctsync.plots.sizing import (  # noqa: E402, F401
+    REGION_COLOURS,
+    REGION_NAMES,
+    sizing_region,
 )
 from dctsync.plots.style import (  # noqa: E402, F401
     A4_WIDTH_IN,

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 from dctsync.reflection import COMPONENTS
 
 A4_WIDTH_IN = 7.5
+#: One colour per drag component, the same in every figure.
 COMPONENT_COLOURS = dict(zip(COMPONENTS, (
     "#d62728",  # open clutch
     "#ff7f0e",  # concentric shafts
@@ -20,6 +21,7 @@ COMPONENT_COLOURS = dict(zip(COMPONENTS, (
     "#1f77b4",  # windage
     "#9467bd",  # cone films
 )))
+#: The shading of each phase of an engagement (I to VI) behind the curves over time.
 PHASE_COLOURS = {"I": "#f0f0f0", "II": "#dde8f5", "III": "#fde6cf", "IV": "#e3f1dc", "V": "#f6dce6", "VI": "#e8e0f3"}
 
 

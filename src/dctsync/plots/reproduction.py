@@ -1,4 +1,4 @@
-"""The paper's study across shifts and temperatures (``dctsync reproduce``): Figs 3-7, 12 and the tornadoes.
+"""The paper's study as ``dctsync reproduce`` draws it across shifts and temperatures: Figs 3-7, 12, tornadoes.
 
 The classical estimates beside the simulation (Figs 3-4, :func:`classical_against_simulated`), the
 assumed against the simulated drag (Fig 5), the drag over every up- and downshift (Figs 6-7), the
