@@ -41,8 +41,9 @@ from dctsync.engine.quadrature import speed_matching
 # The model's own rhs, guards and observe, inlined into the step loop by numba (the same Python
 # functions, one copy of the model): a call of a compiled function counts a reference of every
 # array it passes (atomic operations), and rhs alone passes eleven, six times a step.
-# Only the steps inline it: at the start and after a transition (a few times a run) rhs is called, since every
-# inlined copy compiles the whole drag again (issue 22: most of a first run's compile time).
+# Only the step loop inlines them (rhs in the step, guards and observe after it): at the start, in event location
+# and after a transition (a few times a run) the compiled functions are called, since every inlined copy is
+# compiled again (issue 22: the inlined copies were most of a first run's compile time).
 _rhs = numba.njit(inline="always")(rhs.py_func)
 _guards = numba.njit(inline="always")(guards.py_func)
 _observe = numba.njit(inline="always")(observe.py_func)
@@ -153,7 +154,7 @@ def _locate(phase, t, y, k, h, guard, g_start, g_end, P, C, work, g_work):
         if not (lo < mid < hi):
             mid = 0.5 * (lo + hi)
         _dense(y, k, h, mid, work)
-        _guards(phase, t + mid * h, work, P, C, g_work)
+        guards(phase, t + mid * h, work, P, C, g_work)
         f_mid = g_work[guard]
         if f_mid > 0.0:
             hi, f_hi = mid, f_mid
@@ -246,7 +247,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             if phase != NEUTRAL or t < 0.0:
                 continue
             t = 0.0  # (t + (-t) is 0 exactly; this only says so)
-            _observe(phase, t, y, f, drag, P, C)
+            observe(phase, t, y, f, drag, P, C)
             if record:
                 n_records = record_row(t, y, phase, times, states, phases, n_records)
             phase = transition(phase, int(1), t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
@@ -268,7 +269,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         for _attempt in range(60):
             drag_new = _step_retake(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k,
                                     stage, f, y_new, error)
-            _guards(phase, t + step, y_new, P, C, g_work)
+            guards(phase, t + step, y_new, P, C, g_work)
             value = g_work[fired]
             if value > 0.0:
                 hi = step
@@ -282,7 +283,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             probe = 1e-9 * h
             for i in range(N_STATE):
                 work[i] = y_new[i] + probe * f[i]
-            _guards(phase, t + step + probe, work, P, C, g_work)
+            guards(phase, t + step + probe, work, P, C, g_work)
             rate = (g_work[fired] - value) / probe
             if value > 0.0 and rate > 0.0 and value / rate <= EVENT_TIME_TOLERANCE:
                 break  # the crossing lies within the tolerance before this step's end
@@ -293,7 +294,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         t += step
         for i in range(N_STATE):
             y[i] = y_new[i]
-        _observe(phase, t, y, f, drag_new, P, C)
+        observe(phase, t, y, f, drag_new, P, C)
         if record:
             n_records = record_row(t, y, phase, times, states, phases, n_records)
         nxt = transition(phase, int(fired), t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch)
