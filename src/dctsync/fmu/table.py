@@ -134,6 +134,8 @@ PROGRESS_INTERVAL_S = 5.0
 
 
 # ----------------------------------------------------------------------------- model validity
+# (beside its user, _Elements.node: tests patch dctsync.fmu.table.element_validity, as they patch
+# estimate_table and MAX_TABLE_PAIRS beside build_table)
 
 
 def element_validity(model, element: int) -> tuple[float, float]:
