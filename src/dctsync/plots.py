@@ -660,7 +660,7 @@ def tornado_figure(table, headlines, title=""):
     return figure
 
 
-#: Colour of each label of a sizing's feasible region (dctsync.design.sizing.REGION_LABELS).
+#: Colour of each label of a sizing's feasible region (dctsync.design.sizing_result.REGION_LABELS).
 REGION_COLOURS = {"feasible": "#b7e1a1", "blocking_margin": "#c5b0d5", "engaged": "#bdbdbd",
                   "engagement_time": "#fdd0a2", "specific_friction_work": "#fc9272", "mean_friction_power": "#d6616b"}
 REGION_NAMES = {"feasible": "meets every requirement", "blocking_margin": "blocking margin T_C/T_I too small",
@@ -678,7 +678,7 @@ def sizing_region(region: dict, requirements=None):
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    from dctsync.design.sizing import REGION_LABELS
+    from dctsync.design.sizing_result import REGION_LABELS
 
     forces, diameters, label = region["sleeve_force_n"], region["mean_cone_diameter_mm"], region["label"]
     figure, ax = plt.subplots(figsize=(A4_WIDTH_IN, 0.55 * A4_WIDTH_IN))

@@ -1,0 +1,255 @@
+"""The search of :func:`dctsync.design.sizing.size`: the least force, then the least cone area at it.
+
+For one synchroniser (a ``_Problem``: its cases, reference values and bounds) the force is scanned on
+a log grid at the largest cone (``_least_force``) and bisected to :data:`FORCE_TOLERANCE`
+(``_bisect_force``); at that force the least mean cone diameter of each cone count and cone angle is
+bisected to :data:`DIAMETER_TOLERANCE_MM` (``_least_area``), the chamfer the steepest that meets the
+blocking margin (``_chamfer``); ``_search`` does this for every synchroniser, the force shared or each
+its own. Every design is judged by :func:`dctsync.design.evaluation.evaluate` and
+:func:`~dctsync.design.evaluation.judge` in batches (``_feasible``), counted by ``_Counter``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from dctsync.design.evaluation import (
+    GEOMETRY,
+    Requirements,
+    chamfer_angle_for_margin,
+    evaluate,
+    judge,
+)
+
+#: Relative width of the final force bracket, and width of the final diameter bracket [mm].
+FORCE_TOLERANCE = 0.002
+DIAMETER_TOLERANCE_MM = 0.05
+#: Force scan points, and the cone angles of the geometry grids (the bounds).
+FORCE_SCAN_POINTS = 16
+CONE_ANGLE_POINTS = 2
+
+
+@dataclass(frozen=True)
+class Case:
+    """One shift at one temperature, with its sleeve speed [rpm]."""
+
+    shift: str
+    temperature_c: float
+    output_speed_rpm: float
+
+
+class _Counter:
+    """Runs of the batch kernel and progress on stderr (a bar on a terminal, else a line every few seconds)."""
+
+    INTERVAL_S = 5.0
+
+    def __init__(self, enabled: bool, label: str):
+        self.runs = 0
+        self.enabled = enabled
+        self.label = label
+        self.live = enabled and sys.stderr.isatty()
+        self._bar = None
+        self._last = 0.0
+        self._stage = ""
+
+    def stage(self, text: str, total: int):
+        self._stage = text
+        if self.live:
+            from rich.console import Console
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+            )
+
+            if self._bar is None:
+                self._bar = Progress(TextColumn("[bold]size"), TextColumn("{task.description}"), BarColumn(),
+                                     MofNCompleteColumn(), TimeElapsedColumn(), console=Console(file=sys.stderr))
+                self._bar.start()
+                self._task = self._bar.add_task(text, total=total)
+            else:
+                self._bar.reset(self._task, total=total, description=text)
+        elif self.enabled:
+            print(f"size ({self.label}): {text}", file=sys.stderr, flush=True)
+            self._last = time.perf_counter()
+
+    def advance(self, runs: int):
+        self.runs += runs
+        if self._bar is not None:
+            self._bar.advance(self._task)
+        elif self.enabled and time.perf_counter() - self._last > self.INTERVAL_S:
+            print(f"size ({self.label}): {self._stage}: {self.runs:,} runs so far", file=sys.stderr, flush=True)
+            self._last = time.perf_counter()
+
+    def close(self):
+        if self._bar is not None:
+            self._bar.stop()
+            self._bar = None
+
+
+@dataclass
+class _Problem:
+    """Everything the search needs about one synchroniser."""
+
+    gear: int
+    cases: list
+    reference: dict
+    bounds: dict  # geometry name -> (low, high), or a fixed value as (v, v)
+    thermal_limits: tuple  # (work [J/mm²], mean power [W/mm²])
+
+
+def _bounds(variables: dict, name: str, default: float) -> tuple[float, float]:
+    low, high = variables.get(name, (default, default))
+    return float(low), float(high)
+
+
+def _chamfer(problem: _Problem, sync, geometry: np.ndarray, requirements: Requirements) -> np.ndarray:
+    """The chamfer angle of each geometry row: fixed, or the steepest with the required blocking margin."""
+    low, high = problem.bounds["chamfer_angle_deg"]
+    if low == high:
+        return np.full(len(geometry), low)
+    needed = chamfer_angle_for_margin(requirements.min_blocking_margin * (1.0 + 1e-6), geometry[:, 0], sync.cone_friction,
+                                      geometry[:, 1], geometry[:, 2], sync.chamfer_pitch_diameter_mm, sync.chamfer_friction)
+    return np.clip(np.ceil(needed * 100.0) / 100.0, low, high)
+
+
+def _feasible(transmission, problem, designs: pd.DataFrame, requirements, drag, time_limit_s, counter, detail=False):
+    """``ok`` (rows × cases) and, with ``detail``, the judged frames per case."""
+    ok = np.ones((len(designs), len(problem.cases)), dtype=bool)
+    frames = []
+    for k, case in enumerate(problem.cases):
+        results = evaluate(transmission, case.shift, case.temperature_c, designs, output_speed_rpm=case.output_speed_rpm,
+                           drag=drag, time_limit_s=time_limit_s)
+        verdict = judge(results, requirements, case.shift, problem.thermal_limits)
+        ok[:, k] = verdict["failed"].to_numpy() == ""
+        counter.advance(len(designs))
+        if detail:
+            frames.append(pd.concat([results, verdict], axis=1))
+    return (ok, frames) if detail else ok
+
+
+def _geometries(problem, sync, requirements, diameters) -> np.ndarray:
+    """Rows ``(n, d, psi, zeta)`` over the integer cone counts, the given diameters and the cone-angle grid."""
+    n_low, n_high = problem.bounds["n_cones"]
+    psi_low, psi_high = problem.bounds["cone_angle_deg"]
+    cones = np.arange(int(round(n_low)), int(round(n_high)) + 1)
+    angles = np.unique(np.linspace(psi_low, psi_high, CONE_ANGLE_POINTS if psi_high > psi_low else 1))
+    grid = np.array([(n, d, psi, 0.0) for n in cones for d in diameters for psi in angles], dtype=float)
+    grid[:, 3] = _chamfer(problem, sync, grid, requirements)
+    return grid
+
+
+def _frame(geometry: np.ndarray, force) -> pd.DataFrame:
+    frame = pd.DataFrame(geometry, columns=list(GEOMETRY))
+    frame.insert(0, "sleeve_force_n", np.broadcast_to(np.asarray(force, dtype=float), len(frame)))
+    return frame
+
+
+def _least_force(transmission, problem, sync, requirements, force_bounds, drag, time_limit_s, counter):
+    """Scan the force over a geometry grid: ``(forces, geometry, feasible[g, f])``."""
+    d_high = problem.bounds["mean_cone_diameter_mm"][1]
+    # The least force is at the largest cone: its torque grows with the diameter, its friction power per
+    # area and its blocking margin do not fall (the smaller cones are the area search's business).
+    diameters = [d_high]
+    geometry = _geometries(problem, sync, requirements, diameters)
+    forces = np.unique(np.geomspace(force_bounds[0], force_bounds[1], FORCE_SCAN_POINTS if force_bounds[1] > force_bounds[0] else 1))
+    rows = np.repeat(geometry, forces.size, axis=0)
+    designs = _frame(rows, np.tile(forces, len(geometry)))
+    ok = _feasible(transmission, problem, designs, requirements, drag, time_limit_s, counter)
+    return forces, geometry, ok.all(axis=1).reshape(len(geometry), forces.size)
+
+
+def _bisect_force(transmission, problem, geometry, low, high, requirements, drag, time_limit_s, counter):
+    """Least force in ``(low, high]`` at which each geometry row meets every case (``high`` feasible)."""
+    low = np.full(len(geometry), float(low))
+    high = np.full(len(geometry), float(high))
+    while np.any(high / low - 1.0 > FORCE_TOLERANCE):
+        middle = np.sqrt(low * high)
+        ok = _feasible(transmission, problem, _frame(geometry, middle), requirements, drag, time_limit_s, counter).all(axis=1)
+        high = np.where(ok, middle, high)
+        low = np.where(ok, low, middle)
+    return low, high
+
+
+def _least_area(transmission, problem, sync, requirements, force, drag, time_limit_s, counter):
+    """At ``force``, the least diameter of each (cone count, cone angle) that meets every case: ``(geometry, ok)``."""
+    d_low, d_high = problem.bounds["mean_cone_diameter_mm"]
+    lows = _geometries(problem, sync, requirements, [d_low])
+    highs = _geometries(problem, sync, requirements, [d_high])
+    at_low = _feasible(transmission, problem, _frame(lows, force), requirements, drag, time_limit_s, counter).all(axis=1)
+    at_high = at_low | _feasible(transmission, problem, _frame(highs, force), requirements, drag, time_limit_s, counter).all(axis=1)
+    best = np.where(at_low[:, None], lows, highs)
+    searching = ~at_low & at_high
+    lo, hi = lows[searching, 1].copy(), highs[searching, 1].copy()
+    while searching.any() and np.any(hi - lo > DIAMETER_TOLERANCE_MM):
+        middle = lows[searching].copy()
+        middle[:, 1] = 0.5 * (lo + hi)
+        middle[:, 3] = _chamfer(problem, sync, middle, requirements)
+        ok = _feasible(transmission, problem, _frame(middle, force), requirements, drag, time_limit_s, counter).all(axis=1)
+        hi = np.where(ok, middle[:, 1], hi)
+        lo = np.where(ok, lo, middle[:, 1])
+    if searching.any():
+        found = lows[searching].copy()
+        found[:, 1] = hi
+        found[:, 3] = _chamfer(problem, sync, found, requirements)
+        best[searching] = found
+    return best, at_high
+
+
+def _area(geometry: np.ndarray, half_generatrix_mm: float) -> np.ndarray:
+    return geometry[:, 0] * math.pi * geometry[:, 1] * 2.0 * half_generatrix_mm
+
+
+def _search(base, problems, requirements, force_bounds, drag, time_limit_s, counter, shared_force=True):
+    """The least force (scan, then bisection), shared or per synchroniser, then each one's least cone area at it.
+
+    Returns ``({gear: force}, gear that sets the largest, {gear: (n, d, psi, zeta) or None}, scans)``.
+    """
+    scans = {}
+    counter.stage("scanning force and geometry", sum(len(p.cases) for p in problems))
+    for problem in problems:
+        scans[problem.gear] = _least_force(base, problem, base.gear(problem.gear).synchroniser, requirements,
+                                           force_bounds, drag, time_limit_s, counter)
+    forces = next(iter(scans.values()))[0]
+    possible = {gear: scan[2].any(axis=0) for gear, scan in scans.items()}  # per force: some geometry works
+    sizable = [p for p in problems if possible[p.gear].any()]
+    force = {problem.gear: math.nan for problem in problems}
+    setter = None
+    shared = np.logical_and.reduce([possible[p.gear] for p in sizable]) if sizable else np.zeros(forces.size, bool)
+    if shared_force and not shared.any():
+        sizable = []  # no one force suits them all
+    counter.stage("bisecting the force", len(sizable))
+    for problem in sizable:
+        first = int(np.argmax(shared if shared_force else possible[problem.gear]))
+        force[problem.gear] = float(forces[first])
+        if first > 0:
+            _, geometry, feasible = scans[problem.gear]
+            _, high = _bisect_force(base, problem, geometry[feasible[:, first]], forces[first - 1], forces[first],
+                                    requirements, drag, time_limit_s, counter)
+            force[problem.gear] = float(high.min())
+    if sizable:
+        setter = max(sizable, key=lambda p: force[p.gear]).gear
+        if shared_force:
+            force = {gear: force[setter] for gear in force}
+    counter.stage("least cone area at the force", len(problems))
+    chosen = {problem.gear: _least_area_design(base, problem, requirements, force[problem.gear], drag, time_limit_s, counter)
+              if problem in sizable else None for problem in problems}
+    return force, setter, chosen, scans
+
+
+def _least_area_design(base, problem, requirements, force, drag, time_limit_s, counter):
+    """``(n, d, psi, zeta)`` of least cone area (then fewest cones) meeting every case at ``force``, else None."""
+    sync = base.gear(problem.gear).synchroniser
+    geometry, ok = _least_area(base, problem, sync, requirements, force, drag, time_limit_s, counter)
+    if not ok.any():
+        return None
+    areas = np.where(ok, _area(geometry, sync.cone_half_generatrix_mm), np.inf)
+    return geometry[np.lexsort((geometry[:, 0], areas))[0]]
