@@ -112,6 +112,7 @@ class Grid(BaseModel):
 
 
 def read_grid(path: Path | None) -> Grid:
+    """The grid of a ``--grid`` file, or the default grid when ``path`` is None."""
     return Grid() if path is None else Grid.from_toml(path, what="--grid")
 
 
@@ -169,6 +170,7 @@ def _round_up(value: float) -> float:
 
 
 def error_bound_nm(grid: Grid, peak_nm):
+    """The error bound [N m] at a peak net drag ``peak_nm`` [N m]: ``max(tolerance_fraction * peak, tolerance_floor_nm)``."""
     return np.maximum(grid.tolerance_fraction * np.asarray(peak_nm), grid.tolerance_floor_nm)
 
 
