@@ -2,19 +2,18 @@
 
 :func:`film_rate` is the right-hand side of the oil fraction the engine integrates beside the speeds
 (docs/engine.md, the film in time); :func:`steady_film` is its rest point, :func:`full_film` its ceiling, and
-:func:`corrected_clutch_row`/:func:`film_term_row` find the clutch term of a table. The physics is
-:mod:`dctsync.drag.clutch`'s; these read its coefficients from the table (:mod:`dctsync.drag_table`).
+:func:`corrected_clutch_row`/:func:`film_term_row` find the clutch term of a table. The physics is in
+:mod:`dctsync.drag.clutch_film_dynamics` and :mod:`dctsync.drag.clutch_flow_limited`; these read its coefficients
+from the table (:mod:`dctsync.drag_table`).
 """
 
 from __future__ import annotations
 
 import numba
 
-from dctsync.drag.clutch import (
-    _clutch_film_rate_speed,
-    _clutch_supply_radius_squared_speed,
-    _slip_log,
-)
+from dctsync.drag.clutch_film_dynamics import _clutch_film_rate_speed
+from dctsync.drag.clutch_flow_limited import _clutch_supply_radius_squared_speed
+from dctsync.drag.clutch_yuan import _slip_log
 from dctsync.drag.variant import PAPER
 from dctsync.drag_table import (
     _CLUTCH_CODE,
@@ -25,7 +24,7 @@ from dctsync.drag_table import (
 )
 
 #: Columns of a clutch term's coefficients (after its variant code at ``_COEFFICIENTS``): the corrected
-#: model's (:func:`dctsync.drag.clutch._clutch_drag_flow_limited_case`) r_o, log(Re_i per rad/s), supply,
+#: model's (``dctsync.drag.clutch_flow_limited._clutch_drag_flow_limited_case``) r_o, log(Re_i per rad/s), supply,
 #: drum speed, supply per unit pack flow and rate scale.
 _FILM_RO, _FILM_LOG_SCALE, _FILM_SUPPLY, _FILM_DRUM, _FILM_PER_FLOW, _FILM_RATE = (_COEFFICIENTS + 2, _COEFFICIENTS + 3,
                                                                                   _COEFFICIENTS + 4, _COEFFICIENTS + 5,

@@ -18,12 +18,9 @@ import math
 import numpy as np
 
 from dctsync import _validation as check
-from dctsync.drag.clutch import (
-    _clutch_supply_radius_squared_kernel,
-    clutch_film_time_constant,
-    clutch_oil_fraction,
-    clutch_pack_drag,
-)
+from dctsync.drag.clutch_film_dynamics import clutch_film_time_constant, clutch_oil_fraction
+from dctsync.drag.clutch_flow_limited import _clutch_supply_radius_squared_kernel
+from dctsync.drag.clutch_pack import clutch_pack_drag
 from dctsync.engine import model as hybrid
 from dctsync.reflection import CLUTCH as _CLUTCH_KIND
 from dctsync.reflection import RPM, corrected_clutch_row, steady_film

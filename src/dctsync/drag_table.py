@@ -23,7 +23,7 @@ from dctsync.drag.bearing import (
     _bearing_drag_harris_kernel,
     _bearing_drag_harris_speed,
 )
-from dctsync.drag.clutch import (
+from dctsync.drag.clutch_pack import (
     CLUTCH_CASE_SIZE,
     _clutch_pack_drag_case,
     _clutch_pack_drag_film,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from dctsync.drag.clutch import (
+from dctsync.drag.clutch_pack import (
     _clutch_pack_regime,
 )
 from dctsync.drag_table import (

@@ -434,7 +434,7 @@ class Grooves(_Section):
 
     def factors(self, clearance_mm: float, inner_radius_mm: float, outer_radius_mm: float) -> tuple[float, float, float]:
         """``(pumping E, shear S, capacity H)`` of :func:`dctsync.drag.clutch_groove_factors` for this pack."""
-        from dctsync.drag.clutch import clutch_groove_factors
+        from dctsync.drag.clutch_grooves import clutch_groove_factors
 
         return clutch_groove_factors(self.pattern, clearance_mm / 1000.0, self.depth_mm / 1000.0,
                                      self.share(inner_radius_mm, outer_radius_mm), math.radians(self.spiral_angle_deg))

@@ -13,9 +13,10 @@ module              public functions                           source (paper eqs
 ``clutch``          :func:`clutch_pack_drag`,                  Yuan et al. 2007 (10-14),
                     :func:`clutch_drag_yuan`,                  flow-limited film + mist,
                     :func:`clutch_effective_radius_yuan`,      Newtonian full film
-                    :func:`clutch_drag_flow_limited`,
-                    :func:`clutch_film_radius_flow_limited`,
-                    :func:`clutch_drag_newtonian`
+                    :func:`clutch_drag_flow_limited`,          (one module each: ``clutch_yuan``,
+                    :func:`clutch_film_radius_flow_limited`,   ``clutch_flow_limited``, ``clutch_pack``,
+                    :func:`clutch_drag_newtonian`              ``clutch_grooves``, ``clutch_film_dynamics``;
+                                                               ``clutch`` offers them all)
 ``couette``         :func:`concentric_shaft_drag`              circular Couette flow (15)
 ==================  =========================================  ==============================
 

@@ -56,11 +56,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from dctsync._config import ConfigError, echo, pydantic_problems, read_toml
 from dctsync.drag.bearing import VISCOUS_THRESHOLD
-from dctsync.drag.clutch import (
+from dctsync.drag.clutch_flow_limited import _clutch_film_radius_flow_limited_kernel
+from dctsync.drag.clutch_yuan import (
     F_SWITCH_REYNOLDS,
     PAPER_F_SWITCH_REYNOLDS,
     _clutch_effective_radius_yuan_kernel,
-    _clutch_film_radius_flow_limited_kernel,
 )
 from dctsync.drag.mesh import _mesh_drag_iso14179_kernel
 from dctsync.drag.variant import PAPER
