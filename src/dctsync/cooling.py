@@ -1,6 +1,6 @@
 """The open clutch's oil at a shift: its flow over time, its film, and the drag an idling engine carries.
 
-A pack's cooling strategy (:class:`dctsync.transmission.CoolingStrategy`) gives the flow an open pack gets
+A pack's cooling strategy (:class:`dctsync.clutch_sections.CoolingStrategy`) gives the flow an open pack gets
 at each oil temperature; a shift may change it over time (``flow_changes``: a cut before the shift, the
 cooling of a clutch that was just released), and the ``corrected`` model integrates the film each gap holds
 (:func:`dctsync.drag.clutch_film_time_constant`). This module checks those operating inputs once, where they

@@ -14,7 +14,8 @@ from dctsync import _validation as check
 from dctsync._config import pydantic_problems
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
 from dctsync.engine import model as hybrid
-from dctsync.transmission import FORCE_PROFILES, Actuator, Transmission, TransmissionError
+from dctsync.sections import FORCE_PROFILES, Actuator
+from dctsync.transmission import Transmission, TransmissionError
 
 #: Where the settled sleeve force's range comes from, named in every refusal of it.
 SLEEVE_FORCE_FIELD = "actuator.sleeve_force_n"
@@ -54,7 +55,7 @@ FORCE_LAW_KEYS = ("law", "dead_time_s", "rise_time_s", "time_constant_s", "force
 def force_law(transmission: Transmission, force_profile=None) -> Actuator:
     """The actuator with the force law of ``force_profile`` (validated like the file's ``[actuator]``).
 
-    ``None``: the transmission's; a name of :data:`dctsync.transmission.FORCE_PROFILES`: that law with
+    ``None``: the transmission's; a name of :data:`dctsync.sections.FORCE_PROFILES`: that law with
     the transmission's time parameters; a mapping: ``{"law": "ramp", "rise_time_s": 0.005, ...}`` with
     keys of :data:`FORCE_LAW_KEYS`, the others the transmission's. A problem is refused naming
     ``force_profile.<key>``.

@@ -69,7 +69,8 @@ from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shi
     _trace,
     unique_times,
 )
-from dctsync.transmission import Actuator, Transmission
+from dctsync.sections import Actuator
+from dctsync.transmission import Transmission
 from dctsync.validity import validity_notes
 
 RTOL = {"compiled": 1e-10, "reference": 1e-10}

@@ -321,7 +321,7 @@ def thermal_metrics(synchroniser, metrics: dict) -> dict:
 
     Parameters
     ----------
-    synchroniser : dctsync.transmission.Synchroniser
+    synchroniser : dctsync.sections.Synchroniser
         The target gear's synchroniser (material, geometry).
     metrics : dict
         Arrays (or floats) of ``cone_friction_work_j``, ``specific_friction_work_j_mm2``,

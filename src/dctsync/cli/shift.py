@@ -153,7 +153,7 @@ LAWS_OF_OPTION = {"--rise-time-s": ("ramp",), "--time-constant-s": ("first_order
 
 def _check_force_law(trans: Transmission, force_profile: Optional[str], times: dict) -> None:
     """Refuse a time option the force law would ignore, and a table law without a table in the file."""
-    from dctsync.transmission import FORCE_PROFILES, MAX_FORCE_TABLE_POINTS
+    from dctsync.sections import FORCE_PROFILES, MAX_FORCE_TABLE_POINTS
 
     law = trans.actuator.force_profile if force_profile is None else force_profile
     if law not in FORCE_PROFILES:

@@ -7,7 +7,7 @@ transmission for a set of shifts and temperatures. docs/design.md explains the o
 structure the search exploits, and the smoothness of each metric in the design variables.
 
 Objective (lexicographic): the least actuator force (one actuator drives every sleeve, as in
-:class:`dctsync.transmission.Actuator`), then, at that force, the least cone friction area of each
+:class:`dctsync.sections.Actuator`), then, at that force, the least cone friction area of each
 synchroniser (``n pi d_m 2 L``). Design variables per synchroniser: ``n_cones`` (integer),
 ``mean_cone_diameter_mm``, ``cone_angle_deg`` and ``chamfer_angle_deg``; a variable without bounds
 keeps each synchroniser's own value.

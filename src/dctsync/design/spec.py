@@ -29,10 +29,10 @@ from dctsync.design.evaluation import (
     Requirements,
     default_temperatures,
 )
+from dctsync.sections import _Section
 from dctsync.transmission import (
     Transmission,
     TransmissionError,
-    _Section,
     reference_transmission,
 )
 

@@ -22,6 +22,7 @@ import path of earlier versions (``from dctsync.drag.clutch import clutch_pack_d
 
 from __future__ import annotations
 
+# every name this module defined before the models moved out, for the import path of earlier versions
 from dctsync.drag.clutch_film_dynamics import (  # noqa: F401
     _clutch_drag_of_film_ufunc,
     _clutch_film_rate_speed,
@@ -90,15 +91,6 @@ from dctsync.drag.clutch_yuan import (  # noqa: F401
     clutch_drag_newtonian,
     clutch_drag_yuan,
     clutch_effective_radius_yuan,
-)
-from dctsync.drag.powers import (  # noqa: F401
-    positive_power,
-)
-from dctsync.drag.variant import (  # noqa: F401
-    CORRECTED,
-    DEFAULT_VARIANT,
-    PAPER,
-    variant_code,
 )
 
 #: Where the clutch models hold (checked by :mod:`dctsync.validity`): ``{quantity: (low, high, source)}``.

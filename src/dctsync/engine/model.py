@@ -141,7 +141,7 @@ MAX_FLOW_POINTS = 8
 P_FLOW_TIMES = P_START_TIME + 3
 P_FLOW_RATES = P_FLOW_TIMES + MAX_FLOW_POINTS
 N_PARAMS = P_FLOW_RATES + MAX_FLOW_POINTS
-#: Codes of the force laws in P[P_PROFILE] (the order of dctsync.transmission.FORCE_PROFILES).
+#: Codes of the force laws in P[P_PROFILE] (the order of dctsync.sections.FORCE_PROFILES).
 CONSTANT_FORCE, RAMP_FORCE, FIRST_ORDER_FORCE, TABLE_FORCE = 0, 1, 2, 3
 
 # Context vector C (written by transitions).

@@ -77,7 +77,7 @@ def fluid_properties(transmission: Transmission, temperature_c) -> np.ndarray:
 
     The oil's from ``transmission.fluid_model.properties``, the gear mist's from
     ``transmission.gear_medium.properties`` and each pack's open flow from its cooling strategy
-    (:meth:`dctsync.transmission.CoolingStrategy.open_flow`, the arithmetic of ``build_drag_model``), evaluated
+    (:meth:`dctsync.clutch_sections.CoolingStrategy.open_flow`, the arithmetic of ``build_drag_model``), evaluated
     once for the whole array.
     """
     temperature = np.atleast_1d(np.asarray(temperature_c, dtype=float))

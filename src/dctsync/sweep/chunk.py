@@ -162,7 +162,7 @@ _FIELD_ADAPTERS: dict = {}
 
 
 def _field_info(section: str, name: str):
-    from dctsync.transmission import Actuator, Synchroniser
+    from dctsync.sections import Actuator, Synchroniser
 
     return (Synchroniser if section == "synchroniser" else Actuator).model_fields[name]
 
