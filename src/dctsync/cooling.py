@@ -1,6 +1,6 @@
 """The open clutch's oil at a shift: its flow over time, its film, and the drag an idling engine carries.
 
-A pack's cooling strategy (:class:`dctsync.transmission.CoolingStrategy`) gives the flow an open pack gets
+A pack's cooling strategy (:class:`dctsync.clutch_sections.CoolingStrategy`) gives the flow an open pack gets
 at each oil temperature; a shift may change it over time (``flow_changes``: a cut before the shift, the
 cooling of a clutch that was just released), and the ``corrected`` model integrates the film each gap holds
 (:func:`dctsync.drag.clutch_film_time_constant`). This module checks those operating inputs once, where they
@@ -18,12 +18,9 @@ import math
 import numpy as np
 
 from dctsync import _validation as check
-from dctsync.drag.clutch import (
-    _clutch_supply_radius_squared_kernel,
-    clutch_film_time_constant,
-    clutch_oil_fraction,
-    clutch_pack_drag,
-)
+from dctsync.drag.clutch_film_dynamics import clutch_film_time_constant, clutch_oil_fraction
+from dctsync.drag.clutch_flow_limited import _clutch_supply_radius_squared_kernel
+from dctsync.drag.clutch_pack import clutch_pack_drag
 from dctsync.engine import model as hybrid
 from dctsync.reflection import CLUTCH as _CLUTCH_KIND
 from dctsync.reflection import RPM, corrected_clutch_row, steady_film
