@@ -40,3 +40,17 @@ def test_the_public_face_loads_its_models_on_first_use():
     """The lazy face still gives the real objects: the first attribute loads the transmission's module."""
     loaded = _loaded_after("import dctsync\ndctsync.reference_transmission")
     assert "dctsync.transmission" in loaded
+
+
+def test_importing_the_drag_models_builds_no_ufunc():
+    """The ufuncs of dctsync.drag and dctsync.thermal are built on first call, not at import (``lazy_vectorize``):
+    building them loads or compiles numba code, seconds of every command's start."""
+    probe = ("import dctsync.reflection, dctsync.thermal, sys\n"
+             "from dctsync._ufuncs import LazyUfunc\n"
+             "lazy = [v for name, m in list(sys.modules.items()) if name.startswith('dctsync')\n"
+             "        for v in vars(m).values() if isinstance(v, LazyUfunc)]\n"
+             "built = sum(v._built is not None for v in lazy)\n"
+             "from dctsync.drag import clutch_pack_drag\n"
+             "print(len(lazy), built)")
+    out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True).stdout.split()
+    assert int(out[0]) >= 15 and int(out[1]) == 0

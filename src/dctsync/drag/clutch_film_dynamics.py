@@ -15,6 +15,7 @@ import math
 import numba
 import numpy as np
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.clutch_flow_limited import (
     _check_mist,
@@ -43,7 +44,7 @@ def _clutch_film_rate_speed(slip_speed, film, supply, log_scale, drum_speed, ro,
     return rate
 
 
-@numba.vectorize([_signature(10)], cache=True)
+@lazy_vectorize([_signature(10)])
 def _clutch_drag_of_film_ufunc(film, w, ri, ro, h, n, rho, mu, mist_mu, shear):
     if w == 0.0:
         return 0.0
@@ -66,12 +67,12 @@ def _clutch_film_relaxation_kernel(slip_speed, inner_radius, clearance, flow_rat
     return supply / pumping, 1.0 / (rate_scale * pumping)
 
 
-@numba.vectorize([_signature(8)], cache=True)
+@lazy_vectorize([_signature(8)])
 def _clutch_film_time_constant_ufunc(w, ri, h, rho, mu, drum, pumping, capacity):
     return _clutch_film_relaxation_kernel(w, ri, h, 0.0, rho, mu, drum, pumping, capacity)[1]
 
 
-@numba.vectorize([_signature(12)], cache=True)
+@lazy_vectorize([_signature(12)])
 def _clutch_film_response_ufunc(t, film0, w, ri, ro, h, q, rho, mu, drum, pumping, capacity):
     steady, tau = _clutch_film_relaxation_kernel(w, ri, h, q, rho, mu, drum, pumping, capacity)
     full = ro * ro

@@ -41,7 +41,8 @@ supply gives a larger maximum at a higher slip; more interfaces never lower the 
 pack flow (the rivulet drag of the pack, ~ q n, is independent of n, the mist and full-film parts
 grow with it); drag falls with temperature (mu) and with clearance. The trends are stated (and
 tested) for a rig (w1 = 0); with a turning drum the drag is not odd in the slip alone, but odd
-under swapping the plate sets or reversing both. Not modelled: grooves, plate wobble and the
+under swapping the plate sets or reversing both. Grooves scale the pumping, the shear and the film's
+capacity (:func:`dctsync.drag.clutch_groove_factors`). Not modelled: plate wobble and the
 high-slip rise it causes, and any effect of co-rotation beyond the pumping (Yuan's f and G_r are
 evaluated at the slip's Reynolds number).
 """
@@ -52,6 +53,7 @@ import math
 
 import numba
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.clutch_grooves import _check_groove_factors
 from dctsync.drag.clutch_yuan import _check_gap, _signature, _slip_log, _yuan_flow_coefficients_from_log
@@ -202,12 +204,12 @@ def _clutch_drag_flow_limited_kernel(slip_speed, inner_radius, outer_radius, cle
                                            c[10], c[11], c[12], c[13], c[14], c[15])
 
 
-@numba.vectorize([_signature(9)], cache=True)
+@lazy_vectorize([_signature(9)])
 def _clutch_film_radius_flow_limited_ufunc(w, ri, ro, h, q, rho, mu, drum, pumping):
     return _clutch_film_radius_flow_limited_kernel(w, ri, ro, h, q, rho, mu, drum, pumping)
 
 
-@numba.vectorize([_signature(12)], cache=True)
+@lazy_vectorize([_signature(12)])
 def _clutch_drag_flow_limited_ufunc(w, ri, ro, h, n, q, rho, mu, mist_mu, drum, pumping, shear):
     return _clutch_drag_flow_limited_kernel(w, ri, ro, h, n, q, rho, mu, mist_mu, drum, pumping, shear)
 

@@ -18,6 +18,7 @@ import math
 
 import numba
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.clutch_flow_limited import (
     _clamped_film_radius,
@@ -126,7 +127,7 @@ def _clutch_pack_drag_kernel(slip_speed, inner_radius, outer_radius, clearance, 
                                   c[11], c[12], c[13], c[14], c[15], c[16])
 
 
-@numba.vectorize([_signature(15)], cache=True)
+@lazy_vectorize([_signature(15)])
 def _clutch_pack_drag_ufunc(w, ri, ro, h, n, q, rho, mu, sigma, theta, mist_mu, drum, variant, pumping, shear):
     return _clutch_pack_drag_kernel(w, ri, ro, h, n, q, rho, mu, sigma, theta, mist_mu, drum, variant, pumping, shear,
                                     1.0, 0.0, math.nan)

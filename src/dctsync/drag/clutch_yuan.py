@@ -61,6 +61,7 @@ import math
 
 import numba
 
+from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
 from dctsync.drag.variant import DEFAULT_VARIANT, PAPER, variant_code
 
@@ -218,17 +219,17 @@ def _signature(arguments):
     return "float64(" + ", ".join(["float64"] * arguments) + ")"
 
 
-@numba.vectorize([_signature(10)], cache=True)
+@lazy_vectorize([_signature(10)])
 def _clutch_effective_radius_yuan_ufunc(w, ri, ro, h, q, rho, mu, sigma, theta, variant):
     return _clutch_effective_radius_yuan_kernel(w, ri, ro, h, q, rho, mu, sigma, theta, variant)
 
 
-@numba.vectorize([_signature(11)], cache=True)
+@lazy_vectorize([_signature(11)])
 def _clutch_drag_yuan_ufunc(w, ri, ro, h, n, q, rho, mu, sigma, theta, variant):
     return _clutch_drag_yuan_kernel(w, ri, ro, h, n, q, rho, mu, sigma, theta, variant)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64, float64)"])
 def _clutch_drag_newtonian_ufunc(w, ri, ro, h, n, mu):
     return _clutch_drag_newtonian_kernel(w, ri, ro, h, n, mu)
 
