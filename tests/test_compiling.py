@@ -69,7 +69,7 @@ def test_warm_up_says_the_notice_first_when_cold_late_when_slow_and_never_when_i
     monkeypatch.setattr(_compiling, "is_cold", lambda *kinds: True)
     seconds = _compiling.warm_up(("sizing", "compiled"), said.append)
     assert said == [_compiling.notice(("sizing", "compiled"))] and seconds >= 0.4
-    assert said[0] == "compiling the engine (once per install, about 6 min; later runs start at once)..."
+    assert said[0] == "compiling the engine (once per install, about 5 min; later runs start at once)..."
     assert _compiling.compiled_note(0.0) == "" and _compiling.compiled_note(212.4) == \
         " (after 212 s compiling the engine, once per install)"
 

@@ -19,9 +19,9 @@ import threading
 import time
 
 #: Minutes a cold cache costs each kind of first run (below), rounded up from the development machine
-#: (2 shared cores: a sweep's 4.6 min, a shift's 5.6 min, both while other work ran; issue 25 saw
-#: reproduce's first run take 2.6 min); a faster machine takes less.
-COMPILE_MINUTES = {"batch": 3, "sizing": 3, "compiled": 3, "reference": 1}
+#: (2 shared cores; issue 22's compile-once changes: a shift 72-82 s quiet and 2.4 min while other work
+#: ran, a sweep chunk 1.7 min under load; ``benchmarks/compile_profile.py``); a faster machine takes less.
+COMPILE_MINUTES = {"batch": 2, "sizing": 3, "compiled": 2, "reference": 1}
 #: A warm-up that takes longer than this compiles [s]: loading the engine from the cache takes 1-5 s
 #: (imports included, on a busy machine), compiling one kernel's new argument types a minute.
 SLOW_S = 20.0
