@@ -3,7 +3,7 @@
 Both integrators (:mod:`dctsync.engine.reference` on ``scipy.integrate.solve_ivp`` and
 :mod:`dctsync.engine.compiled` in numba) integrate *these* functions, so they share one model.
 
-One room, on purpose (about 860 lines, some 180 of them this specification): the right-hand sides, guards and
+One room, on purpose (about 880 lines, some 180 of them this specification): the right-hand sides, guards and
 transitions are numba functions that call each other at every step of the compiled engine (:func:`rhs` reads the
 force law, :func:`drag_torque` and the cone and index torques; :func:`transition` lands on the dog teeth and locks).
 Split into modules, those calls would cross modules in the inner loop, where ``cache=True`` does not see an edit of
