@@ -86,8 +86,10 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
     options = dict(engine_speed_rpm=engine_speed_rpm, vehicle_speed_kmh=vehicle_speed_kmh, sleeve_force_n=sleeve_force_n,
                    force_profile=law or None, initial_target_speed_rpm=initial_speed_rpm, dog_alignment=dog_alignment,
                    engine=engine, initial_film=initial_film, **flow)
-    _say_if_compiling("shift", engine)
     with _as_options({**OPTION_OF, "shift": "FROM-TO", **FLOW_OPTION_OF}):
+        trans.shift_pair(shift_name)  # refused before a cold cache is announced (simulate_shift checks them again)
+        trans.check_temperature(temperature, one=True)
+        _say_if_compiling("shift", engine)
         result = simulate_shift(trans, shift_name, temperature, output_speed_rpm,
                                 record=plot is not None or csv is not None, **options)
         advice = None
