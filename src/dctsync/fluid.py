@@ -211,6 +211,9 @@ class Fluid:
             if min(np.polyval(line, low), np.polyval(line, high)) <= 0.0:
                 raise ValueError(f"valid_range_c = {valid_range_c}: the linear {label} fit turns negative inside it")
 
+    def __getstate__(self):
+        return {**self.__dict__, "_properties_at": {}}  # the kept properties are a cache: not pickled
+
     def viscosity_temperature_coefficient(self, temperature_c):
         """``beta = -d ln mu / dT`` at ``temperature_c`` [1/K], from the Vogel fit (its validity range as :meth:`properties`)."""
         low, high = self.valid_range_c

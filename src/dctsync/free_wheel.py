@@ -34,8 +34,8 @@ def free_wheel_root(lo, hi, kind, dk, dc, params, on_idler, target_cone, scratch
     Returns ``(speed, residual, status)``: status 0 converged, 1 no sign change, 2 no
     convergence.
     """
-    fa = net_drag_call(lo, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
-    fb = net_drag_call(hi, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
+    fa = net_drag_call(lo, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
+    fb = net_drag_call(hi, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
     a, b = lo, hi
     if fa == 0.0:
         return a, 0.0, 0
@@ -84,7 +84,7 @@ def free_wheel_root(lo, hi, kind, dk, dc, params, on_idler, target_cone, scratch
             b += d
         else:
             b += tol if m > 0.0 else -tol
-        fb = net_drag_call(b, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
+        fb = net_drag_call(b, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
     return b, fb, 2
 
 
@@ -105,17 +105,17 @@ def stable_free_wheel(locked, low, high, kind, dk, dc, params, on_idler, target_
     """
     if kind.shape[0] == 0:
         return locked, 0.0, 3
-    if (net_drag_call(low, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0
-            and net_drag_call(high, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0):
+    if (net_drag_call(low, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0
+            and net_drag_call(high, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0):
         return locked, 0.0, 3
-    start_drag = net_drag_call(locked, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
+    start_drag = net_drag_call(locked, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
     if start_drag == 0.0:
         return locked, 0.0, 0
     end = high if start_drag > 0.0 else low
     previous = locked
     for cell in range(1, FREE_WHEEL_SCAN_CELLS + 1):
         speed = locked + (end - locked) * cell / FREE_WHEEL_SCAN_CELLS
-        drag = net_drag_call(speed, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
+        drag = net_drag_call(speed, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
         if (drag > 0.0) != (start_drag > 0.0):
             return free_wheel_root(min(previous, speed), max(previous, speed), kind, dk, dc, params, on_idler,
                                    target_cone, scratch)
@@ -138,8 +138,8 @@ def solve_free_wheel(model: ShiftDragModel) -> float:
     if status == 3:
         raise NoEquilibriumError("no free-wheeling speed: no drag acts on the target side, so every speed is an equilibrium")
     if status == 1:
-        low_drag = net_drag_call(low, 0.0, True, np.nan, *model.arrays, scratch)
-        high_drag = net_drag_call(high, 0.0, True, np.nan, *model.arrays, scratch)
+        low_drag = net_drag_call(low, 0.0, bool(True), np.nan, *model.arrays, scratch)
+        high_drag = net_drag_call(high, 0.0, bool(True), np.nan, *model.arrays, scratch)
         raise NoEquilibriumError(
             f"no free-wheeling speed for {where}: the net drag is {low_drag:.3g} N m at {low / RPM:.0f} rpm and "
             f"{high_drag:.3g} N m at {high / RPM:.0f} rpm, so it never changes sign")

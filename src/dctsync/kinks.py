@@ -89,7 +89,7 @@ def closed_form_kinks(table, n_elements, low, high, out):
     """
     if out.shape[0] < 1 + KINKS_PER_TERM * (table.shape[0] - n_elements):
         raise ValueError("closed_form_kinks: out holds fewer than 1 + KINKS_PER_TERM per term row")
-    count = _add_kink(0.0, low, high, out, 0)
+    count = _add_kink(0.0, low, high, out, int(0))  # int(): not a literal
     a = _COEFFICIENTS
     for r in range(n_elements, table.shape[0]):
         code, k, c = table[r, _CODE], table[r, _DK], table[r, _DC]

@@ -279,7 +279,7 @@ def _engagement_row(P, C, y, outcome, area_mm2, engine_speed, paper, target_rati
     the values of :data:`_ROW_NAMES`, then the binding limit's code (``thermal._BINDING_NAMES``)."""
     n = len(METRIC_NAMES)
     out = np.empty((1, n + 10))
-    _metrics_row(P.reshape((1, P.size)), C.reshape((1, C.size)), y.reshape((1, y.size)), 0, outcome,
+    _metrics_row(P.reshape((1, P.size)), C.reshape((1, C.size)), y.reshape((1, y.size)), int(0), outcome,
                  area_mm2, engine_speed, paper, target_ratio, out)
     row = out[0]
     (row[n], row[n + 1], row[n + 2], row[n + 3], row[n + 4], row[n + 5], row[n + 6], row[n + 7], row[n + 8],

@@ -89,6 +89,12 @@ class ShiftResult:
     #: at the start and changes, the oil share of its gaps at the start and the end, the film's time constant.
     open_clutch: dict = _OnAccess(dict)
 
+    def __getstate__(self):
+        # the open-clutch summary is built before pickling: deferred, it would carry the transmission and the
+        # drag model it reads (tens of kB each) into every pickled result
+        self.open_clutch
+        return self.__dict__
+
     def resample(self, dt_s: float):
         """The trace on a fixed time step, with the event rows kept (a DataFrame).
 

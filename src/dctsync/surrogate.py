@@ -102,8 +102,8 @@ def should_use_surrogate(uses: int, exact_cpu_s: float | None = None) -> bool:
 @numba.njit(cache=True)
 def _parts(omega, kind, dk, dc, total_table, idler_table, on_idler, target_cone, scratch):
     """(net drag without mesh and target film, idler drags without that film) [N m], by the exact terms."""
-    total = net_drag_call(omega, 0.0, False, np.nan, kind, dk, dc, total_table, on_idler, target_cone, scratch)
-    idler = net_drag_call(omega, 0.0, False, np.nan, kind, dk, dc, idler_table, on_idler, target_cone, scratch)
+    total = net_drag_call(omega, 0.0, bool(False), np.nan, kind, dk, dc, total_table, on_idler, target_cone, scratch)
+    idler = net_drag_call(omega, 0.0, bool(False), np.nan, kind, dk, dc, idler_table, on_idler, target_cone, scratch)
     return total, idler
 
 

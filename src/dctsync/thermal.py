@@ -233,7 +233,10 @@ def _linear_decay_peak_kernel(initial_heat_flux, duration, effusivity):
     return (2.0 * math.sqrt(2.0) / 3.0) * initial_heat_flux * math.sqrt(duration / math.pi) / effusivity
 
 
-_linear_decay_peak = lazy_vectorize(["float64(float64, float64, float64)"])(_linear_decay_peak_kernel)
+@lazy_vectorize(["float64(float64, float64, float64)"])
+def _linear_decay_peak(initial_heat_flux, duration, effusivity):
+    # a wrapper: vectorising the cached kernel itself would share its cache file with the kernel's own entries
+    return _linear_decay_peak_kernel(initial_heat_flux, duration, effusivity)
 
 
 def linear_decay_peak_temperature_rise(initial_heat_flux, duration, effusivity):
@@ -268,7 +271,9 @@ def _bulk_temperature_rise_kernel(heat, mass, specific_heat):
     return heat / (mass * specific_heat)
 
 
-_bulk_temperature_rise = lazy_vectorize(["float64(float64, float64, float64)"])(_bulk_temperature_rise_kernel)
+@lazy_vectorize(["float64(float64, float64, float64)"])
+def _bulk_temperature_rise(heat, mass, specific_heat):
+    return _bulk_temperature_rise_kernel(heat, mass, specific_heat)
 
 
 def bulk_temperature_rise(heat, mass, specific_heat):

@@ -48,7 +48,7 @@ def _clutch_film_rate_speed(slip_speed, film, supply, log_scale, drum_speed, ro,
 def _clutch_drag_of_film_ufunc(film, w, ri, ro, h, n, rho, mu, mist_mu, shear):
     if w == 0.0:
         return 0.0
-    c = _clutch_drag_flow_limited_case(ri, ro, h, n, 0.0, rho, mu, mist_mu, 0.0, 1.0, shear, 1.0, 0)
+    c = _clutch_drag_flow_limited_case(ri, ro, h, n, 0.0, rho, mu, mist_mu, 0.0, 1.0, shear, 1.0, int(0))  # int(): not a literal
     return _clutch_drag_of_film(w, math.log(abs(w)), film, c[0], c[1], c[5], c[6], c[7], c[8], c[9], c[10], c[11],
                                 c[12], c[13])
 

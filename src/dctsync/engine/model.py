@@ -465,7 +465,7 @@ def _land_on_dog_teeth(t, y, P, C):
     slip = y[OMEGA] - P[P_SLEEVE_SPEED]
     alignment = _alignment(y, P, C)
     if alignment <= half or alignment >= 1.0 - half:
-        return _lock(t, y, P, C, True)
+        return _lock(t, y, P, C, bool(True))
     if abs(slip) > P[P_CLASH_SLIP]:
         return _finish(C, t, CLASH, 12)
     if abs(alignment - 0.5) < 1e-12:
@@ -745,7 +745,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
     if phase == DOG_INDEXING:
         C[C_MAX_SLIP_AFTER] = max(C[C_MAX_SLIP_AFTER], abs(slip))
         if guard == 1:
-            return _lock(t, y, P, C, False)
+            return _lock(t, y, P, C, bool(False))
         # Pushed back over the apex: the tip is on the apex. Where the neighbouring flank falls away
         # faster than the sleeve follows, the sleeve flies free (phase V) until it lands again; else
         # the entry check lands it on that flank at once.

@@ -306,7 +306,7 @@ def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, ki
     nodes = np.empty((_MAX_NODES, N_INTEGRALS))
     result = np.empty((1, 3 * N_INTEGRALS))
     row = y.copy()
-    n_records = record_row(t, row, SPEED_MATCHING, times, states, phases, n_records)
+    n_records = record_row(t, row, int(SPEED_MATCHING), times, states, phases, n_records)
     time = t
     a = omega_start
     for p in range(n_accepted):
@@ -323,7 +323,7 @@ def _record_trace(t, y, omega_start, accepted, n_accepted, cone, fraction, P, ki
             row[DRAG_INT] += result[0, 3]
             row[SLIP_DRAG_INT] += result[0, 4]
             if not (p == n_accepted - 1 and part == parts - 1):  # the exit row is the event's own
-                n_records = record_row(time, row, SPEED_MATCHING, times, states, phases, n_records)
+                n_records = record_row(time, row, int(SPEED_MATCHING), times, states, phases, n_records)
         a = b
     return n_records
 

@@ -50,8 +50,8 @@ try:  # the free-wheel search solve_free_wheel uses (the stable balance reached 
 except ImportError:  # pragma: no cover - older reflection: Brent on the whole bracket
     @numba.njit(cache=True)
     def _free_wheel(locked, low, high, kind, dk, dc, params, on_idler, target_cone, scratch):
-        if kind.shape[0] == 0 or (net_drag_call(low, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0
-                                  and net_drag_call(high, 0.0, True, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0):
+        if kind.shape[0] == 0 or (net_drag_call(low, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0
+                                  and net_drag_call(high, 0.0, bool(True), np.nan, kind, dk, dc, params, on_idler, target_cone, scratch) == 0.0):
             return locked, 0.0, 3
         return free_wheel_root(low, high, kind, dk, dc, params, on_idler, target_cone, scratch)
 from dctsync.shift import shift_parameters
@@ -458,7 +458,7 @@ def _simulate_rows(P, initial, which, tables, kind, dk, dc_rows, on_idler, targe
         sleeve = P[i, hybrid.P_SLEEVE_SPEED]
         atol = hybrid.absolute_tolerances(sleeve, 0.5 * P[i, hybrid.P_INERTIA] * (speed - sleeve) ** 2)
         result = compiled.simulate(speed, P[i], (kind, dk, dc_rows[j], tables[j], on_idler, target_cone), rtol, atol,
-                                   False, 1)
+                                   bool(False), int(1))  # not literals: the engine simulate_shift compiles, not another
         outcome[i] = result[0]
         contexts[i] = result[1]
         finals[i] = result[2]
