@@ -7,6 +7,7 @@ or is one of :data:`DIMENSIONLESS_NAMES`, and a table header for people writes `
 
 from __future__ import annotations
 
+import functools
 import re
 
 #: Name suffix -> unit, longest first where one ends another (``_j_mm2`` before ``_mm2``).
@@ -36,6 +37,7 @@ STATISTIC = re.compile(r"(?<!_l)_(p\d+|mean|median|std|min|max)$")  # not the "m
 DIMENSIONLESS_PATTERN = re.compile(r"^(p_\w+|S1(_conf)?|ST(_conf)?|delta(_conf)?|rank_\w+)$")
 
 
+@functools.lru_cache(maxsize=4096)  # a sizing asks for the same few dozen names thousands of times
 def unit_of(name: str) -> str | None:
     """The unit ``name`` declares: ``"rpm"`` for ``target_speed_rpm`` (and for a statistic of it,
     ``target_speed_rpm_p95``), ``"-"`` for a dimensionless name, None when it declares none."""
@@ -55,6 +57,7 @@ def with_units(frame):
     declares none; boolean flags are not quantities and are left out). Returns the same frame."""
     from pandas.api import types
 
-    frame.attrs["units"] = {column: unit_of(column) for column in frame.columns
-                            if types.is_numeric_dtype(frame[column]) and not types.is_bool_dtype(frame[column])}
+    # by the columns' dtypes, not frame[column]: a Series per column made this a quarter of a sizing's time
+    frame.attrs["units"] = {column: unit_of(column) for column, dtype in frame.dtypes.items()
+                            if types.is_numeric_dtype(dtype) and not types.is_bool_dtype(dtype)}
     return frame
