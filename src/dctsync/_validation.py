@@ -48,6 +48,14 @@ def one_number(name: str, value, allowed: str = "a finite number") -> float:
     return float(array)
 
 
+def one_number_in_range(name: str, value, low: float, high: float, unit: str) -> float:
+    """A single finite number inside the closed interval [low, high] [``unit``], as a float."""
+    number = one_number(name, value, f"a finite number between {low:g} and {high:g} {unit}")
+    if not low <= number <= high:
+        raise ValueError(f"{name} = {number:g}: must be between {low:g} and {high:g} {unit}")
+    return number
+
+
 def whole_number(name: str, value, allowed: str) -> int:
     """A single whole number (``3``, ``3.0``, ``numpy.int64(3)``; not ``3.5``, ``True`` or ``"3"``) as an int."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \

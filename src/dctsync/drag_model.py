@@ -344,8 +344,4 @@ SLEEVE_SPEED_RANGE_RPM = (0.0, 20000.0)
 
 def check_sleeve_speed_rpm(value, name: str = "output_speed_rpm") -> float:
     """A sleeve speed [rpm] inside :data:`SLEEVE_SPEED_RANGE_RPM` (the drag's rule, the command line's too)."""
-    low, high = SLEEVE_SPEED_RANGE_RPM
-    number = check.one_number(name, value, f"a finite number between {low:g} and {high:g} rpm")
-    if not low <= number <= high:
-        raise ValueError(f"{name} = {number:g}: must be between {low:g} and {high:g} rpm")
-    return number
+    return check.one_number_in_range(name, value, *SLEEVE_SPEED_RANGE_RPM, "rpm")

@@ -193,11 +193,7 @@ def _check_output_speed(value, name: str = "output_speed_rpm") -> float:
     """A sleeve speed [rpm] a shift may run at (:data:`dctsync.operating.OUTPUT_SPEED_RANGE_RPM`)."""
     from dctsync.operating import OUTPUT_SPEED_RANGE_RPM
 
-    low, high = OUTPUT_SPEED_RANGE_RPM
-    number = check.one_number(name, value, f"a finite number between {low:g} and {high:g} rpm")
-    if not low <= number <= high:
-        raise ValueError(f"{name} = {number:g}: must be between {low:g} and {high:g} rpm")
-    return number
+    return check.one_number_in_range(name, value, *OUTPUT_SPEED_RANGE_RPM, "rpm")
 
 
 def resisting_drag(model, magnitude_nm: float) -> float:
