@@ -61,6 +61,62 @@ def test_evaluate_gives_simulate_shifts_results_for_each_design(reference):
             assert results[metric][i] == pytest.approx(alone.metrics[metric], rel=1e-7, nan_ok=True), metric
 
 
+def test_a_designs_drag_table_is_build_drag_model_on_the_transmission_with_that_cone(reference):
+    # evaluate builds no Transmission per design: the target cone film's row is changed in the case's table.
+    # Bit-identical to the table of the transmission that carries the design (the sizing's results stay the same).
+    from dctsync.design import evaluation
+    from dctsync.reflection import build_drag_model
+
+    designs = gear_3_designs()
+    case = evaluation._case(reference, "4-3", 20.0, 1500.0 * RPM)
+    tables = evaluation._drag_tables(case, designs[list(design.GEOMETRY)].to_numpy(float))
+    for i, row in designs.iterrows():
+        expected = build_drag_model(with_design(reference, 3, row), 3, 4, 1500.0 * RPM, 20.0).table
+        assert np.array_equal(tables[i], expected), row.to_dict()
+
+
+def test_a_design_the_transmission_refuses_is_refused_by_evaluate_naming_the_field(reference):
+    # 3 x 130 mm cones inside 120 mm chamfers: every field is in range, the synchroniser is impossible
+    with pytest.raises(ValueError, match=r"gears\[gear 3\]\.synchroniser\.chamfer_pitch_diameter_mm = 120: must be greater than"):
+        design.evaluate(reference, "4-3", 20.0, {"mean_cone_diameter_mm": [130.0]})
+    with pytest.raises(ValueError, match=r"gears\[gear 3\]\.synchroniser\.mean_cone_diameter_mm = 260"):
+        design.evaluate(reference, "4-3", 20.0, {"mean_cone_diameter_mm": [260.0]})
+
+
+def test_meets_all_is_judges_verdict(reference):
+    designs = gear_3_designs()
+    results = design.evaluate(reference, "4-3", 0.0, designs)
+    requirements = design.Requirements(engagement_time_limit_s=0.08)
+    limits = requirements.thermal_limits(reference.gear(3).synchroniser)
+    verdict = design.judge(results, requirements, "4-3", limits)
+    ok = evaluation_meets_all(results, requirements, limits)
+    assert list(ok) == list(verdict["failed"] == "")
+    assert ok.any() and not ok.all()  # the designs span the limit, so the comparison could fail
+
+
+def evaluation_meets_all(results, requirements, limits):
+    from dctsync.design.evaluation import meets_all
+
+    return meets_all({name: results[name].to_numpy() for name in results.columns}, requirements, "4-3", limits)
+
+
+def test_sizing_in_threads_is_the_sizing_of_one_thread(reference, monkeypatch):
+    # The synchronisers' searches run in threads (the batch kernel releases the GIL); each is independent,
+    # so the result is the one loop's, bit for bit.
+    from dctsync.design import search
+
+    requirements = design.Requirements(engagement_time_limit_s=0.1)
+    variables = {"sleeve_force_n": (100.0, 3000.0), "mean_cone_diameter_mm": (70.0, 110.0)}
+    results = []
+    for workers in (1, 2):
+        monkeypatch.setattr(search, "_workers", lambda: workers)
+        results.append(design.size(reference, ["4-3", "3-4", "2-1"], [20.0], requirements, variables, region=False))
+    one, two = results
+    pd.testing.assert_frame_equal(one.designs, two.designs, check_exact=True)
+    pd.testing.assert_frame_equal(one.cases, two.cases, check_exact=True)
+    assert one.runs == two.runs and one.sleeve_force_n == two.sleeve_force_n
+
+
 # ----------------------------------------------------------------------------- closed forms
 
 
@@ -212,7 +268,7 @@ def test_out_folder_policy_refuses_a_non_empty_folder_unless_forced(capsys, tmp_
     assert "sleeve_force_n_sized" in designs and designs["feasible"].all()
     assert (out / "sized_transmission.toml").is_file() and (tmp_path / "region.png").read_bytes()[:4] == b"\x89PNG"
     assert mine.read_text(encoding="utf-8") == "keep me"
-    assert "next: dctsync shift 4-3 --temperature 40 --output-speed-rpm 1500.0" in err
+    assert "next: dctsync shift 4-3 --temperature-c 40 --output-speed-rpm 1500.0" in err
     # the docstring's example: the figure inside an --out folder the command creates
     fresh = tmp_path / "fresh"
     code, _, err = run_cli(capsys, "size", spec, "--out", fresh, "--plot", fresh / "region.png")

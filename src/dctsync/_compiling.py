@@ -45,7 +45,8 @@ def _kernels(kind: str) -> list:
     if kind in ("batch", "sizing"):
         from dctsync.sweep import batch
 
-        return [batch._free_wheels, batch._simulate_rows, shift._metrics_rows, thermal._thermal_rows]
+        # a sizing judges no thermal rows: their kernel stays cold until a sweep runs
+        return [batch._free_wheels, batch._simulate_rows, shift._metrics_rows] + ([thermal._thermal_rows] if kind == "batch" else [])
     if kind == "compiled":
         from dctsync.engine import compiled
 

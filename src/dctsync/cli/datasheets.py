@@ -34,7 +34,7 @@ def fluid(ctx: typer.Context,
           temperature: list[float] = typer.Option([0.0, 20.0, 40.0, 60.0], "--temperature-c", "--temperature", "-t", help="Temperatures [°C]; several may follow one flag."),
           transmission: Optional[Path] = TRANSMISSION_OPTION,
           as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
-    """Print the fluid's properties, e.g. 'dctsync fluid --temperature 0 20 40 60'."""
+    """Print the fluid's properties, e.g. 'dctsync fluid --temperature-c 0 20 40 60'."""
     temperatures = list(temperature)
     model = _transmission(transmission).fluid_model
     for extra in ctx.args:  # the values after the first of "--temperature 0 20 40"

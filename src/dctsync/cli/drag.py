@@ -48,7 +48,7 @@ def drag(target: Optional[int] = typer.Option(None, "--target", help="Gear being
          transmission: Optional[Path] = TRANSMISSION_OPTION):
     """Drag reflected to the target synchroniser and the free-wheeling speed.
 
-    Example: 'dctsync drag --target 3 --engaged 4 --temperature 40 --plot drag.png'.
+    Example: 'dctsync drag --target 3 --engaged 4 --temperature-c 40 --plot drag.png'.
     """
     from dctsync.reflection import COMPONENT_LABELS, COMPONENTS, RPM, check_sleeve_speed_rpm
     from dctsync.studies.drag_tables import TEMPERATURES_C, all_shift_drag, drag_curve

@@ -60,7 +60,7 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
           dt_ms: Optional[float] = typer.Option(None, "--dt-ms", help="With --csv: write the trace on this fixed time step [ms] (0.0001 to 10), events kept as rows."),
           as_json: bool = typer.Option(False, "--json", help="Print outcome, events and metrics as JSON."),
           transmission: Optional[Path] = TRANSMISSION_OPTION):
-    """Simulate one synchroniser engagement, e.g. 'dctsync shift 4-3 --temperature 40 --plot shift.png'."""
+    """Simulate one synchroniser engagement, e.g. 'dctsync shift 4-3 --temperature-c 40 --plot shift.png'."""
     from dctsync.shift import MAX_RESAMPLED_ROWS, simulate_shift
 
     inputs = [("--transmission", transmission)]

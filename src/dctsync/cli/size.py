@@ -126,7 +126,7 @@ def size(spec: Optional[Path] = typer.Argument(None, metavar="SPEC.toml", help="
                  markup=False, highlight=False, soft_wrap=True)
     if out is not None and results[0].transmission is not None:
         hardest = results[0].cases.sort_values("binding_margin").iloc[0]
-        replay = command("dctsync", "shift", hardest["shift"], "--temperature", f"{hardest['temperature_c']:g}",
+        replay = command("dctsync", "shift", hardest["shift"], "--temperature-c", f"{hardest['temperature_c']:g}",
                          "--output-speed-rpm", f"{hardest['output_speed_rpm']:.1f}",
                          "--sleeve-force-n", f"{hardest['sleeve_force_n']:.1f}",
                          "--transmission", out / SIZING_FILES["transmission"], "--plot", "shift.png")

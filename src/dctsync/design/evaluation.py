@@ -23,6 +23,7 @@ from dctsync.reflection import (
     RPM,
     NoEquilibriumError,
     build_drag_model,
+    fold_drag_tables,
     solve_free_wheel,
 )
 from dctsync.shift import METRIC_NAMES, RTOL, metrics_table
@@ -44,6 +45,8 @@ COLD_TEMPERATURE_C = -20.0
 #: quoted: q = 0.09 J/mm², mean P = 0.45 W/mm²), used when the spec gives none.
 FALLBACK_WORK_LIMIT_J_MM2 = 0.09
 FALLBACK_POWER_LIMIT_W_MM2 = 0.45
+#: Dog-tooth alignment of every design run unless the caller names one (simulate_shift's default).
+DOG_ALIGNMENT = 0.5
 
 
 def blocking_margin(n_cones, cone_friction, mean_cone_diameter_mm, cone_angle_deg, chamfer_pitch_diameter_mm,
@@ -112,38 +115,83 @@ def chamfer_angle_for_margin(margin, n_cones, cone_friction, mean_cone_diameter_
 
 
 _CACHE_SIZE = 4096
-_VARIANTS: dict = {}
-_MODELS: dict = {}
+_CHECKED: dict = {}
+_CASES: dict = {}
 
 
-def _variant(transmission: Transmission, target: int, geometry: tuple) -> Transmission:
-    """``transmission`` with the target's synchroniser geometry replaced (validated once, cached)."""
+def _checked_geometry(transmission: Transmission, target: int, geometry: tuple) -> None:
+    """Refuse a target synchroniser geometry the transmission file would refuse (checked once per geometry, cached).
+
+    A design changes only the target's synchroniser section, so that section is validated alone
+    (its ranges and :func:`dctsync.transmission._synchroniser_problems`) instead of a whole
+    :class:`Transmission` per design. A geometry that fails is given to
+    :meth:`Transmission.with_values`, which raises the file's own error naming the field.
+    """
     key = (id(transmission), target, geometry)
-    entry = _VARIANTS.get(key)
+    entry = _CHECKED.get(key)
+    if entry is not None and entry is transmission:
+        return
+    from pydantic import ValidationError
+
+    from dctsync.sections import Synchroniser
+    from dctsync.transmission import _synchroniser_problems
+
+    index = next(k for k, gear in enumerate(transmission.gears) if gear.number == target)
+    values = {name: (int(round(value)) if name == "n_cones" else float(value)) for name, value in zip(GEOMETRY, geometry)}
+    data = transmission.gear(target).synchroniser.model_dump(mode="json", exclude_none=True)
+    try:
+        problems = _synchroniser_problems(Synchroniser.model_validate({**data, **values}), "")
+    except ValidationError:
+        problems = True
+    if problems:
+        transmission.with_values({f"gears.{index}.synchroniser.{name}": value for name, value in values.items()})
+    if len(_CHECKED) > _CACHE_SIZE:
+        _CHECKED.clear()
+    _CHECKED[key] = transmission
+
+
+@dataclass(frozen=True)
+class _Case:
+    """What every design of one shift, temperature and sleeve speed shares: the drag model at the reference cone."""
+
+    engaged: int
+    target: int
+    sleeve_speed: float  # [rad/s]
+    model: object  # ShiftDragModel of the transmission as given
+    cone_row: int  # the target cone film's element row (-1: the model has none; the geometry changes no drag)
+    low: float  # the free-wheel bracket [rad/s]
+    high: float
+
+
+def _case(transmission: Transmission, shift: str, temperature_c: float, sleeve_speed: float) -> _Case:
+    """The :class:`_Case` of a shift, built once (cached per transmission)."""
+    key = (id(transmission), shift, temperature_c, sleeve_speed)
+    entry = _CASES.get(key)
     if entry is not None and entry[0] is transmission:
         return entry[1]
-    index = next(k for k, gear in enumerate(transmission.gears) if gear.number == target)
-    values = {f"gears.{index}.synchroniser.{name}": (int(round(value)) if name == "n_cones" else float(value))
-              for name, value in zip(GEOMETRY, geometry)}
-    variant = transmission.with_values(values)
-    if len(_VARIANTS) > _CACHE_SIZE:
-        _VARIANTS.clear()
-    _VARIANTS[key] = (transmission, variant)
-    return variant
+    engaged, target = transmission.shift_pair(shift)
+    model = build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c)
+    rows = np.flatnonzero(model.target_cone)
+    low, high = model.equilibrium_bracket() if model.kind.size else (0.0, 0.0)
+    case = _Case(engaged, target, sleeve_speed, model, int(rows[0]) if rows.size else -1, float(low), float(high))
+    if len(_CASES) > _CACHE_SIZE:
+        _CASES.clear()
+    _CASES[key] = (transmission, case)
+    return case
 
 
-def _model(variant: Transmission, target: int, engaged: int, sleeve_speed: float, temperature_c: float):
-    """The drag model of a variant (its target cone film is the only row a design changes), cached."""
-    sync = variant.gear(target).synchroniser
-    key = (id(variant), target, engaged, sleeve_speed, temperature_c, sync.n_cones, sync.mean_cone_diameter_mm)
-    entry = _MODELS.get(key)
-    if entry is not None and entry[0] is variant:
-        return entry[1]
-    model = build_drag_model(variant, target, engaged, sleeve_speed, temperature_c)
-    if len(_MODELS) > _CACHE_SIZE:
-        _MODELS.clear()
-    _MODELS[key] = (variant, model)
-    return model
+def _drag_tables(case: _Case, geometry: np.ndarray) -> np.ndarray:
+    """The folded drag table of each geometry row: the case's, with the target cone film's count and radius.
+
+    The same numbers :func:`dctsync.reflection.build_drag_model` writes in that row for a transmission with
+    the design's cone (``n_cones``, ``mean_cone_diameter_mm / 2000``), folded by the same kernel.
+    """
+    model = case.model
+    params = np.repeat(model.params[None, :, :], len(geometry), axis=0)
+    if case.cone_row >= 0:
+        params[:, case.cone_row, 0] = geometry[:, 0]
+        params[:, case.cone_row, 1] = geometry[:, 1] / 2000.0
+    return fold_drag_tables(model.kind, model.dk, model.dc, params, model.on_idler, model.target_cone)
 
 
 def design_frame(transmission: Transmission, target: int, designs) -> pd.DataFrame:
@@ -211,7 +259,7 @@ def resisting_drag(model, magnitude_nm: float) -> float:
 
 def evaluate(transmission: Transmission, shift: str, temperature_c: float, designs, *,
              output_speed_rpm: float = DEFAULT_OUTPUT_SPEED_RPM, drag="model", time_limit_s: float = 0.5,
-             dog_alignment: float = 0.5, rtol: float = RTOL["compiled"]) -> pd.DataFrame:
+             dog_alignment: float = DOG_ALIGNMENT, rtol: float = RTOL["compiled"]) -> pd.DataFrame:
     """Engage a vector of designs for one shift and temperature in one call of the batch kernel.
 
     Each row of ``designs`` is a design of the *target* synchroniser and the actuator (columns of
@@ -254,43 +302,59 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
     dog_alignment = check_dog_alignment(dog_alignment)
     rtol = _within("rtol", rtol, 1e-12, 1e-3, "")
     frame = design_frame(transmission, target, designs)
-    n = len(frame)
+    columns = evaluate_rows(transmission, shift, temperature_c, frame.to_numpy(), output_speed_rpm=output_speed_rpm,
+                            drag=drag, time_limit_s=time_limit_s, dog_alignment=dog_alignment, rtol=rtol)
+    return with_units(pd.DataFrame(columns))
+
+
+def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, designs: np.ndarray, *,
+                  output_speed_rpm: float, drag, time_limit_s: float, dog_alignment: float, rtol: float) -> dict:
+    """:func:`evaluate` on checked arguments, designs as an ``(n, 5)`` array (columns :data:`VARIABLES`): a dict of columns.
+
+    What a sizing calls many times with a few designs each: no DataFrame and no :class:`Transmission`
+    per design. Each distinct geometry is checked once (:func:`_checked_geometry`) and its drag table
+    is the case's with the target cone's row changed (:func:`_drag_tables`); each distinct geometry's
+    free-wheeling speed is solved once.
+    """
+    designs = np.asarray(designs, dtype=float).reshape(-1, len(VARIABLES))
+    n = len(designs)
     sleeve_speed = float(output_speed_rpm) * RPM
-    geometry = frame[list(GEOMETRY)].to_numpy()
+    case = _case(transmission, shift, float(temperature_c), sleeve_speed)
+    target = case.target
+    geometry = designs[:, 1:]
     keys, inverse = np.unique(geometry, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
-    variants = [_variant(transmission, target, tuple(float(v) for v in key)) for key in keys]
-    models = [_model(variant, target, engaged, sleeve_speed, temperature_c) for variant in variants]
-    first = models[0]
-    # the folded drag tables (the engine's: its clutch film in time, its terms), one per design
-    params = np.ascontiguousarray(np.stack([models[j].table for j in inverse]))
-    overrides = {("synchroniser", name): frame[name].to_numpy() for name in GEOMETRY}
-    P = batch.parameter_matrix(transmission, target, sleeve_speed, frame["sleeve_force_n"].to_numpy(),
-                               np.full(n, float(dog_alignment)), float(time_limit_s), overrides)
+    for key in keys:
+        _checked_geometry(transmission, target, tuple(float(v) for v in key))
+    model = case.model
+    tables = _drag_tables(case, keys)
+    overrides = {("synchroniser", name): geometry[:, k] for k, name in enumerate(GEOMETRY)}
+    P = batch.parameter_matrix(transmission, target, sleeve_speed, designs[:, 0], np.full(n, float(dog_alignment)),
+                               float(time_limit_s), overrides)
     if drag != "model":
         P[:, hybrid.P_CONSTANT_FLAG] = 1.0
-        P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(first, float(drag))
-    low, high = first.equilibrium_bracket() if first.kind.size else (0.0, 0.0)
-    status, initial, outcome, C, y = batch.run_group(np.ascontiguousarray(P), params, first.kind, first.dk, first.dc,
-                                                     first.on_idler, first.target_cone, float(first.locked_speed),
-                                                     float(low), float(high), float(rtol))
+        P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(model, float(drag))
+    status, initial, outcome, C, y = batch.run_group(np.ascontiguousarray(P), tables, model.kind, model.dk, model.dc,
+                                                     model.on_idler, model.target_cone, float(model.locked_speed),
+                                                     case.low, case.high, float(rtol), which=inverse)
     table = {name: np.full(n, np.nan) for name in METRIC_NAMES}
-    area = np.array([variants[j].gear(target).synchroniser.cone_area_mm2 for j in inverse])
+    half_generatrix = transmission.gear(target).synchroniser.cone_half_generatrix_mm
+    area = geometry[:, 0] * math.pi * geometry[:, 1] * 2.0 * half_generatrix  # Synchroniser.cone_area_mm2
+    ran = status == batch.FREE_WHEEL_OK
     for j in range(len(keys)):
-        rows = np.flatnonzero((inverse == j) & (status == batch.FREE_WHEEL_OK))
+        rows = np.flatnonzero((inverse == j) & ran)
         if rows.size:
-            values = metrics_table(models[j], area[rows[0]], P[rows], C[rows], y[rows], outcome[rows])
+            values = metrics_table(model, area[rows[0]], P[rows], C[rows], y[rows], outcome[rows])
             for name in METRIC_NAMES:
                 table[name][rows] = values[name]
-    ran = status == batch.FREE_WHEEL_OK
-    columns = {name: frame[name].to_numpy() for name in VARIABLES}
+    columns = {name: designs[:, k] for k, name in enumerate(VARIABLES)}
     columns["cone_area_mm2"] = area
     columns["blocking_margin"] = P[:, hybrid.P_CONE] / P[:, hybrid.P_INDEX]
     columns["outcome"] = np.array([hybrid.OUTCOMES[int(c)] if ok else "error" for c, ok in zip(outcome, ran)], dtype=object)
     columns["reason"] = np.array([hybrid.REASONS[int(r)] if ok else "no free-wheeling speed: the drags have no balance"
                                   for r, ok in zip(np.nan_to_num(C[:, hybrid.C_REASON]), ran)], dtype=object)
     columns.update({name: values for name, values in table.items() if name not in columns})
-    return with_units(pd.DataFrame(columns))
+    return columns
 
 
 @dataclass(frozen=True)
@@ -330,6 +394,31 @@ class Requirements:
                 float(self.mean_friction_power_limit_w_mm2 if self.mean_friction_power_limit_w_mm2 is not None else power))
 
 
+def requirement_margins(results, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> dict:
+    """``{requirement: margin}`` of :func:`judge`, for a DataFrame or the dict of columns of :func:`evaluate_rows`."""
+    def column(name):
+        return np.asarray(results[name], dtype=float)
+
+    time_value = column(requirements.time_metric)
+    limit = requirements.time_limit(shift)
+    engaged = np.asarray(results["outcome"]) == "engaged"
+    power = np.nan_to_num(column("mean_friction_power_w_mm2"), nan=0.0)
+    work_limit, power_limit = thermal_limits
+    return {
+        "blocking_margin": (column("blocking_margin") - requirements.min_blocking_margin) / requirements.min_blocking_margin,
+        "engaged": np.where(engaged, 0.0, -np.inf),
+        "engagement_time": np.where(np.isfinite(time_value), (limit - time_value) / limit, -np.inf),
+        "specific_friction_work": (work_limit - column("specific_friction_work_j_mm2")) / work_limit,
+        "mean_friction_power": (power_limit - power) / power_limit,
+    }
+
+
+def meets_all(results, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> np.ndarray:
+    """Whether each design meets every requirement (:func:`judge`'s ``failed == ""``), without a DataFrame."""
+    margins = requirement_margins(results, requirements, shift, thermal_limits)
+    return np.logical_and.reduce([margins[name] >= 0.0 for name in REQUIREMENTS])
+
+
 def judge(results: pd.DataFrame, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> pd.DataFrame:
     """Each requirement's margin (``(limit - value) / limit``; negative fails) and the first that fails.
 
@@ -339,25 +428,18 @@ def judge(results: pd.DataFrame, requirements: Requirements, shift: str, thermal
     Columns ``margin_<requirement>`` for :data:`REQUIREMENTS` (``engaged``: 0 or -inf) and ``failed``
     (the first failing requirement, ``""`` when the design meets all).
     """
-    time_value = results[requirements.time_metric].to_numpy(float)
-    limit = requirements.time_limit(shift)
-    engaged = (results["outcome"] == "engaged").to_numpy()
-    power = np.nan_to_num(results["mean_friction_power_w_mm2"].to_numpy(float), nan=0.0)
-    work_limit, power_limit = thermal_limits
-    margins = {
-        "blocking_margin": (results["blocking_margin"].to_numpy(float) - requirements.min_blocking_margin)
-        / requirements.min_blocking_margin,
-        "engaged": np.where(engaged, 0.0, -np.inf),
-        "engagement_time": np.where(np.isfinite(time_value), (limit - time_value) / limit, -np.inf),
-        "specific_friction_work": (work_limit - results["specific_friction_work_j_mm2"].to_numpy(float)) / work_limit,
-        "mean_friction_power": (power_limit - power) / power_limit,
-    }
+    margins = requirement_margins(results, requirements, shift, thermal_limits)
     out = pd.DataFrame({f"margin_{name}": values for name, values in margins.items()})
-    failed = np.full(len(results), "", dtype=object)
+    out["failed"] = first_failed(margins)
+    return out
+
+
+def first_failed(margins: dict) -> np.ndarray:
+    """The first requirement of :data:`REQUIREMENTS` each design fails (``""`` when it meets all), from its margins."""
+    failed = np.full(len(margins[REQUIREMENTS[0]]), "", dtype=object)
     for name in reversed(REQUIREMENTS):
         failed = np.where(~(margins[name] >= 0.0), name, failed)
-    out["failed"] = failed
-    return out
+    return failed
 
 
 def default_temperatures(transmission: Transmission) -> list[float]:

@@ -5,26 +5,36 @@ a log grid at the largest cone (``_least_force``) and bisected to :data:`FORCE_T
 (``_bisect_force``); at that force the least mean cone diameter of each cone count and cone angle is
 bisected to :data:`DIAMETER_TOLERANCE_MM` (``_least_area``), the chamfer the steepest that meets the
 blocking margin (``_chamfer``); ``_search`` does this for every synchroniser, the force shared or each
-its own. Every design is judged by :func:`dctsync.design.evaluation.evaluate` and
-:func:`~dctsync.design.evaluation.judge` in batches (``_feasible``), counted by ``_Counter``.
+its own. Every design is judged by :func:`dctsync.design.evaluation.evaluate_rows` and
+:func:`~dctsync.design.evaluation.meets_all` in batches of arrays (``_feasible``; with ``detail`` by
+:func:`~dctsync.design.evaluation.evaluate` and :func:`~dctsync.design.evaluation.judge`, as tables),
+counted by ``_Counter``.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from dctsync.design.evaluation import (
+    DOG_ALIGNMENT,
     GEOMETRY,
+    RTOL,
     Requirements,
+    _check_output_speed,
     chamfer_angle_for_margin,
     evaluate,
+    evaluate_rows,
     judge,
+    meets_all,
 )
 
 #: Relative width of the final force bracket, and width of the final diameter bracket [mm].
@@ -51,6 +61,7 @@ class _Counter:
 
     def __init__(self, enabled: bool, label: str):
         self.runs = 0
+        self._lock = threading.Lock()  # the synchronisers' searches advance it from threads (:func:`_each`)
         self.enabled = enabled
         self.label = label
         self.live = enabled and sys.stderr.isatty()
@@ -82,12 +93,37 @@ class _Counter:
             self._last = time.perf_counter()
 
     def advance(self, runs: int):
-        self.runs += runs
+        with self._lock:
+            self.runs += runs
+            if self._bar is not None:
+                self._bar.advance(self._task)
+            elif self.enabled and time.perf_counter() - self._last > self.INTERVAL_S:
+                print(f"size ({self.label}): {self._stage}: {self.runs:,} runs so far", file=sys.stderr, flush=True)
+                self._last = time.perf_counter()
+
+    def close(self):
         if self._bar is not None:
-            self._bar.advance(self._task)
-        elif self.enabled and time.perf_counter() - self._last > self.INTERVAL_S:
-            print(f"size ({self.label}): {self._stage}: {self.runs:,} runs so far", file=sys.stderr, flush=True)
-            self._last = time.perf_counter()
+            self._bar.stop()
+            self._bar = None
+
+
+def _workers() -> int:
+    """Threads for the synchroniser searches: one per core this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _each(function, items) -> list:
+    """``[function(item) for item in items]``, the items in threads.
+
+    The batch kernel releases the GIL (``nogil``), so the searches of different synchronisers, which share
+    nothing, run their engagements on every core; each result is the one a loop would give, in order.
+    """
+    items = list(items)
+    workers = min(_workers(), len(items))
+    if workers <= 1:
+        return [function(item) for item in items]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(function, items))
 
     def close(self):
         if self._bar is not None:
@@ -121,18 +157,32 @@ def _chamfer(problem: _Problem, sync, geometry: np.ndarray, requirements: Requir
     return np.clip(np.ceil(needed * 100.0) / 100.0, low, high)
 
 
-def _feasible(transmission, problem, designs: pd.DataFrame, requirements, drag, time_limit_s, counter, detail=False):
-    """``ok`` (rows × cases) and, with ``detail``, the judged frames per case."""
+def _feasible(transmission, problem, designs, requirements, drag, time_limit_s, counter, detail=False):
+    """``ok`` (rows × cases) and, with ``detail``, the judged frames per case.
+
+    ``designs`` is an ``(n, 5)`` array of :data:`~dctsync.design.evaluation.VARIABLES` (:func:`_designs`), or with
+    ``detail`` a DataFrame (:func:`_frame`).
+    """
     ok = np.ones((len(designs), len(problem.cases)), dtype=bool)
     frames = []
+    if not detail:
+        from dctsync.shift import check_sleeve_force
+
+        for force in np.unique(designs[:, 0]):
+            check_sleeve_force(force, "designs.sleeve_force_n")
     for k, case in enumerate(problem.cases):
-        results = evaluate(transmission, case.shift, case.temperature_c, designs, output_speed_rpm=case.output_speed_rpm,
-                           drag=drag, time_limit_s=time_limit_s)
-        verdict = judge(results, requirements, case.shift, problem.thermal_limits)
-        ok[:, k] = verdict["failed"].to_numpy() == ""
-        counter.advance(len(designs))
         if detail:
+            results = evaluate(transmission, case.shift, case.temperature_c, designs, output_speed_rpm=case.output_speed_rpm,
+                               drag=drag, time_limit_s=time_limit_s)
+            verdict = judge(results, requirements, case.shift, problem.thermal_limits)
+            ok[:, k] = verdict["failed"].to_numpy() == ""
             frames.append(pd.concat([results, verdict], axis=1))
+        else:
+            results = evaluate_rows(transmission, case.shift, case.temperature_c, designs,
+                                    output_speed_rpm=_check_output_speed(case.output_speed_rpm), drag=drag,
+                                    time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"])
+            ok[:, k] = meets_all(results, requirements, case.shift, problem.thermal_limits)
+        counter.advance(len(designs))
     return (ok, frames) if detail else ok
 
 
@@ -145,6 +195,11 @@ def _geometries(problem, sync, requirements, diameters) -> np.ndarray:
     grid = np.array([(n, d, psi, 0.0) for n in cones for d in diameters for psi in angles], dtype=float)
     grid[:, 3] = _chamfer(problem, sync, grid, requirements)
     return grid
+
+
+def _designs(geometry: np.ndarray, force) -> np.ndarray:
+    """Design rows ``(force, n, d, psi, zeta)``: the columns of :data:`~dctsync.design.evaluation.VARIABLES`."""
+    return np.column_stack([np.broadcast_to(np.asarray(force, dtype=float), len(geometry)), geometry])
 
 
 def _frame(geometry: np.ndarray, force) -> pd.DataFrame:
@@ -162,7 +217,7 @@ def _least_force(transmission, problem, sync, requirements, force_bounds, drag, 
     geometry = _geometries(problem, sync, requirements, diameters)
     forces = np.unique(np.geomspace(force_bounds[0], force_bounds[1], FORCE_SCAN_POINTS if force_bounds[1] > force_bounds[0] else 1))
     rows = np.repeat(geometry, forces.size, axis=0)
-    designs = _frame(rows, np.tile(forces, len(geometry)))
+    designs = _designs(rows, np.tile(forces, len(geometry)))
     ok = _feasible(transmission, problem, designs, requirements, drag, time_limit_s, counter)
     return forces, geometry, ok.all(axis=1).reshape(len(geometry), forces.size)
 
@@ -173,7 +228,7 @@ def _bisect_force(transmission, problem, geometry, low, high, requirements, drag
     high = np.full(len(geometry), float(high))
     while np.any(high / low - 1.0 > FORCE_TOLERANCE):
         middle = np.sqrt(low * high)
-        ok = _feasible(transmission, problem, _frame(geometry, middle), requirements, drag, time_limit_s, counter).all(axis=1)
+        ok = _feasible(transmission, problem, _designs(geometry, middle), requirements, drag, time_limit_s, counter).all(axis=1)
         high = np.where(ok, middle, high)
         low = np.where(ok, low, middle)
     return low, high
@@ -184,8 +239,8 @@ def _least_area(transmission, problem, sync, requirements, force, drag, time_lim
     d_low, d_high = problem.bounds["mean_cone_diameter_mm"]
     lows = _geometries(problem, sync, requirements, [d_low])
     highs = _geometries(problem, sync, requirements, [d_high])
-    at_low = _feasible(transmission, problem, _frame(lows, force), requirements, drag, time_limit_s, counter).all(axis=1)
-    at_high = at_low | _feasible(transmission, problem, _frame(highs, force), requirements, drag, time_limit_s, counter).all(axis=1)
+    at_low = _feasible(transmission, problem, _designs(lows, force), requirements, drag, time_limit_s, counter).all(axis=1)
+    at_high = at_low | _feasible(transmission, problem, _designs(highs, force), requirements, drag, time_limit_s, counter).all(axis=1)
     best = np.where(at_low[:, None], lows, highs)
     searching = ~at_low & at_high
     lo, hi = lows[searching, 1].copy(), highs[searching, 1].copy()
@@ -193,7 +248,7 @@ def _least_area(transmission, problem, sync, requirements, force, drag, time_lim
         middle = lows[searching].copy()
         middle[:, 1] = 0.5 * (lo + hi)
         middle[:, 3] = _chamfer(problem, sync, middle, requirements)
-        ok = _feasible(transmission, problem, _frame(middle, force), requirements, drag, time_limit_s, counter).all(axis=1)
+        ok = _feasible(transmission, problem, _designs(middle, force), requirements, drag, time_limit_s, counter).all(axis=1)
         hi = np.where(ok, middle[:, 1], hi)
         lo = np.where(ok, lo, middle[:, 1])
     if searching.any():
@@ -213,11 +268,10 @@ def _search(base, problems, requirements, force_bounds, drag, time_limit_s, coun
 
     Returns ``({gear: force}, gear that sets the largest, {gear: (n, d, psi, zeta) or None}, scans)``.
     """
-    scans = {}
     counter.stage("scanning force and geometry", sum(len(p.cases) for p in problems))
-    for problem in problems:
-        scans[problem.gear] = _least_force(base, problem, base.gear(problem.gear).synchroniser, requirements,
-                                           force_bounds, drag, time_limit_s, counter)
+    scans = dict(zip((p.gear for p in problems), _each(lambda problem: _least_force(
+        base, problem, base.gear(problem.gear).synchroniser, requirements, force_bounds, drag, time_limit_s, counter),
+        problems)))
     forces = next(iter(scans.values()))[0]
     possible = {gear: scan[2].any(axis=0) for gear, scan in scans.items()}  # per force: some geometry works
     sizable = [p for p in problems if possible[p.gear].any()]
@@ -227,21 +281,26 @@ def _search(base, problems, requirements, force_bounds, drag, time_limit_s, coun
     if shared_force and not shared.any():
         sizable = []  # no one force suits them all
     counter.stage("bisecting the force", len(sizable))
-    for problem in sizable:
+
+    def least_force(problem):
         first = int(np.argmax(shared if shared_force else possible[problem.gear]))
-        force[problem.gear] = float(forces[first])
-        if first > 0:
-            _, geometry, feasible = scans[problem.gear]
-            _, high = _bisect_force(base, problem, geometry[feasible[:, first]], forces[first - 1], forces[first],
-                                    requirements, drag, time_limit_s, counter)
-            force[problem.gear] = float(high.min())
+        if first == 0:
+            return float(forces[first])
+        _, geometry, feasible = scans[problem.gear]
+        _, high = _bisect_force(base, problem, geometry[feasible[:, first]], forces[first - 1], forces[first],
+                                requirements, drag, time_limit_s, counter)
+        return float(high.min())
+
+    force.update(zip((p.gear for p in sizable), _each(least_force, sizable)))
     if sizable:
         setter = max(sizable, key=lambda p: force[p.gear]).gear
         if shared_force:
             force = {gear: force[setter] for gear in force}
     counter.stage("least cone area at the force", len(problems))
-    chosen = {problem.gear: _least_area_design(base, problem, requirements, force[problem.gear], drag, time_limit_s, counter)
-              if problem in sizable else None for problem in problems}
+    designs = _each(lambda problem: _least_area_design(base, problem, requirements, force[problem.gear], drag, time_limit_s,
+                                                       counter), sizable)
+    chosen = {problem.gear: None for problem in problems}
+    chosen.update(zip((p.gear for p in sizable), designs))
     return force, setter, chosen, scans
 
 

@@ -72,6 +72,8 @@ from dctsync.design.search import (  # noqa: F401  (re-exported: these were dcts
     _bounds,
     _chamfer,
     _Counter,
+    _designs,
+    _each,
     _feasible,
     _frame,
     _geometries,
@@ -236,9 +238,8 @@ def size(transmission: Transmission, shifts=None, temperatures_c=None, requireme
             # them at their reference geometry: size the failing ones again beside the others' sized designs.
             base = sized
             counter.stage("least cone area beside the sized synchronisers", len(repairable))
-            for problem in repairable:
-                chosen[problem.gear] = _least_area_design(base, problem, requirements, force[problem.gear], drag,
-                                                          time_limit_s, counter)
+            chosen.update(zip((p.gear for p in repairable), _each(lambda problem: _least_area_design(
+                base, problem, requirements, force[problem.gear], drag, time_limit_s, counter), repairable)))
             lost = [p for p in repairable if chosen[p.gear] is None]
             if lost and force_sharing == "shared":  # the force must rise: search everything again beside the others
                 force, setter, chosen, scans = _search(base, problems, requirements, force_bounds, drag, time_limit_s,
@@ -277,16 +278,17 @@ def _polish(transmission, sized, problems, chosen, force, force_bounds, requirem
     """
     counter.stage("least force of the sized designs", len(problems))
     lower = dict(force)
-    for problem in problems:
+
+    def least_force(problem):
         geometry = chosen[problem.gear]
-        if geometry is None:
-            continue
         low = max(force_bounds[0], force[problem.gear] / 1.5)
-        if _feasible(sized, problem, _frame(geometry[None, :], low), requirements, drag, time_limit_s, counter).all():
-            lower[problem.gear] = low
-        else:
-            lower[problem.gear] = float(_bisect_force(sized, problem, geometry[None, :], low, force[problem.gear],
-                                                      requirements, drag, time_limit_s, counter)[1][0])
+        if _feasible(sized, problem, _designs(geometry[None, :], low), requirements, drag, time_limit_s, counter).all():
+            return low
+        return float(_bisect_force(sized, problem, geometry[None, :], low, force[problem.gear], requirements, drag,
+                                   time_limit_s, counter)[1][0])
+
+    placed = [problem for problem in problems if chosen[problem.gear] is not None]
+    lower.update(zip((p.gear for p in placed), _each(least_force, placed)))
     if shared_force:
         largest = max(lower[p.gear] for p in problems if chosen[p.gear] is not None)
         lower = {gear: largest for gear in lower}

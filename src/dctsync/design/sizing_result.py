@@ -17,12 +17,18 @@ import numpy as np
 import pandas as pd
 
 from dctsync.design.evaluation import (
+    DOG_ALIGNMENT,
     GEOMETRY,
     REQUIREMENTS,
+    RTOL,
     Requirements,
+    _check_output_speed,
     blocking_margin,
     evaluate,
+    evaluate_rows,
+    first_failed,
     judge,
+    requirement_margins,
     resisting_drag,
 )
 from dctsync.design.search import _area, _chamfer, _feasible, _frame
@@ -30,7 +36,7 @@ from dctsync.reflection import (
     RPM,
     build_drag_model,
 )
-from dctsync.shift import simulate_shift
+from dctsync.shift import check_sleeve_force, simulate_shift
 from dctsync.transmission import Transmission
 
 #: The force of the "what fails with less force" check, as a share of the sized force.
@@ -129,10 +135,11 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
                                     sleeve_force_n=force[problem.gear], record=False, time_limit_s=time_limit_s)
             metrics = dict(result.metrics)
             sync = sized.gear(problem.gear).synchroniser
-            frame = pd.DataFrame([{**metrics, "outcome": result.outcome,
-                                   "blocking_margin": metrics["cone_torque_nm"] / metrics["index_torque_nm"]}])
-            verdict = judge(frame, requirements, case.shift, problem.thermal_limits).iloc[0]
-            margins = {name: float(verdict[f"margin_{name}"]) for name in REQUIREMENTS if name != "engaged"}
+            columns = {**{name: [value] for name, value in metrics.items()}, "outcome": [result.outcome],
+                       "blocking_margin": [metrics["cone_torque_nm"] / metrics["index_torque_nm"]]}
+            judged = requirement_margins(columns, requirements, case.shift, problem.thermal_limits)
+            failed_now = first_failed(judged)[0]
+            margins = {name: float(judged[name][0]) for name in REQUIREMENTS if name != "engaged"}
             # A free chamfer is set to meet the blocking margin exactly: it is active by construction, so the
             # requirement that binds the force or the cone is the tightest of the others.
             candidates = [name for name in margins if name != "blocking_margin" or chamfer_fixed[problem.gear]]
@@ -144,8 +151,8 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             limits = {"blocking_margin": requirements.min_blocking_margin, "engagement_time": requirements.time_limit(case.shift),
                       "specific_friction_work": problem.thermal_limits[0], "mean_friction_power": problem.thermal_limits[1]}
             row.update({
-                "sleeve_force_n": force[problem.gear], "outcome": result.outcome, "meets_all": verdict["failed"] == "",
-                "failed_requirement": verdict["failed"], "binding_requirement": binding,
+                "sleeve_force_n": force[problem.gear], "outcome": result.outcome, "meets_all": failed_now == "",
+                "failed_requirement": failed_now, "binding_requirement": binding,
                 "binding_value": values[binding], "binding_limit": limits[binding], "binding_margin": margins[binding],
                 "chamfer_set_by_blocking_margin": not chamfer_fixed[problem.gear],
                 "engagement_time_s": metrics["engagement_time_s"], "speed_matching_time_s": metrics["speed_matching_time_s"],
@@ -158,9 +165,13 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             for name, margin in margins.items():
                 row[f"margin_{name}"] = margin
             # What the force is held up by: the requirement that fails with 1 % less force ("" if none does).
-            weaker = evaluate(sized, case.shift, case.temperature_c, {"sleeve_force_n": [LESS_FORCE * force[problem.gear]]},
-                              output_speed_rpm=case.output_speed_rpm, drag=drag, time_limit_s=time_limit_s)
-            failed = judge(weaker, requirements, case.shift, problem.thermal_limits)["failed"][0]
+            less = LESS_FORCE * force[problem.gear]
+            check_sleeve_force(less, "designs.sleeve_force_n")
+            weaker = evaluate_rows(sized, case.shift, case.temperature_c,
+                                   [[less, *(float(getattr(sync, name)) for name in GEOMETRY)]],
+                                   output_speed_rpm=_check_output_speed(case.output_speed_rpm), drag=drag,
+                                   time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"])
+            failed = first_failed(requirement_margins(weaker, requirements, case.shift, problem.thermal_limits))[0]
             row["fails_with_less_force"] = failed + (f" ({weaker['outcome'][0]})" if failed == "engaged" else "")
             rows.append(row)
     table = pd.DataFrame(rows)

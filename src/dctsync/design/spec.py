@@ -221,6 +221,11 @@ def _bound_problems(transmission: Transmission, name: str, bounds: Bounds) -> li
     for key in ("low", "high"):
         value = getattr(bounds, key)
         value = int(value) if name == "n_cones" else float(value)
+        try:  # every synchroniser at once; only a refusal needs the one that refuses
+            transmission.with_values({FIELD_OF[name]: value})
+            continue
+        except TransmissionError:
+            pass
         for index in range(len(transmission.gears)):
             field = FIELD_OF[name].replace("*", str(index))
             try:

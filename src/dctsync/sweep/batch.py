@@ -276,8 +276,14 @@ def fast_field(path: str):
 
 def _per_value(function, values: np.ndarray) -> np.ndarray:
     """``function`` (a ``math`` function) of each value, evaluated once per distinct value, exactly as in Python."""
+    if values.size <= _FEW_VALUES:  # a sizing's few designs: a sort costs more than the calls
+        return np.array([function(v) for v in values.tolist()], dtype=float).reshape(values.shape)
     unique, inverse = np.unique(values, return_inverse=True)
     return np.array([function(float(v)) for v in unique])[inverse.reshape(values.shape)]
+
+
+#: Up to this many values :func:`_per_value` calls the function on each (a sort first pays beyond).
+_FEW_VALUES = 64
 
 
 def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, sleeve_force_n, dog_alignment,
@@ -349,15 +355,23 @@ def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, slee
     return P
 
 
-def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, high, rtol):
+def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, high, rtol, which=None):
     """Free-wheel and simulate every row of ``P`` with its drag table ``params_all[i]`` (no trace).
 
     ``dc`` is one ``(elements,)`` offset vector for all rows or ``(n, elements)``, one per row;
     ``locked`` (the search's start) and ``low``, ``high`` (its bracket) [rad/s] are scalars or one
-    per row. Returns ``(status, initial_speed, outcome, C, y)``: ``status`` a FREE_WHEEL_* code
-    (the engagement runs only when it is 0), the engine's outcome code, context and final state.
+    per row. With ``which``, ``params_all`` holds one table per drag case, row ``i`` runs on
+    ``params_all[which[i]]`` and each case's free-wheeling speed is solved once (``dc``, ``locked``,
+    ``low`` and ``high`` then one for all or one per case). Returns ``(status, initial_speed, outcome,
+    C, y)``: ``status`` a FREE_WHEEL_* code (the engagement runs only when it is 0), the engine's
+    outcome code, context and final state.
     """
     cases = drag_cases(params_all, dc, locked, low, high)
+    if which is not None:
+        which = np.ascontiguousarray(which, dtype=np.int64)
+        first = np.full(cases.which.size, -1, dtype=np.int64)
+        first[which[::-1]] = np.arange(which.size - 1, -1, -1)
+        cases = dataclasses.replace(cases, which=which, first=first)
     free_wheels = _free_wheels(cases.tables, kind, dk, cases.dc, on_idler, target_cone, cases.locked, cases.low,
                                cases.high)
     return _run_cases(np.ascontiguousarray(P), cases, free_wheels, kind, dk, on_idler, target_cone, float(rtol), {})
@@ -427,7 +441,7 @@ def _run_cases(P, cases: DragCases, free_wheels, kind, dk, on_idler, target_cone
     return status, initial, outcome, contexts, finals
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # nogil: a sizing runs its synchronisers' searches in threads
 def _free_wheels(tables, kind, dk, dc_rows, on_idler, target_cone, locked, low, high):
     """Status (FREE_WHEEL_*) and free-wheeling speed [rad/s] of each drag case."""
     cases = tables.shape[0]
@@ -445,7 +459,7 @@ def _free_wheels(tables, kind, dk, dc_rows, on_idler, target_cone, locked, low, 
     return status, speeds
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _simulate_rows(P, initial, which, tables, kind, dk, dc_rows, on_idler, target_cone, rtol):
     """Run row ``i`` of ``P`` from ``initial[i]`` on drag table ``tables[which[i]]`` (no trace)."""
     n = P.shape[0]
