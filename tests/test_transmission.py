@@ -150,6 +150,40 @@ def test_provenance_naming_no_field_refused(reference_dict):
 # ----------------------------------------------------------------------------- TOML and schema
 
 
+def _every_path(data, prefix=""):
+    """Every table, list item and value path of a dumped file: the plain definition _names_a_field answers."""
+    paths = set()
+    items = data.items() if isinstance(data, dict) else enumerate(data) if isinstance(data, list) else ()
+    for key, value in items:
+        path = f"{prefix}{key}"
+        paths |= {path} | _every_path(value, path + ".")
+    return paths
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from(["gears", "0", "2", "6", "02", "synchroniser", "cone_friction", "clutches", "odd",
+                                 "cooling", "provenance", "fluid", "temperature_c", "x", ""]), min_size=1, max_size=5))
+def test_a_provenance_key_names_a_field_exactly_when_the_file_has_that_path(parts):
+    from dctsync.transmission import _names_a_field, reference_transmission
+
+    data = reference_transmission().to_dict()
+    paths = _every_path(data)
+    candidate = ".".join(parts)
+    assert _names_a_field(data, candidate) == (candidate in paths)
+    for path in list(paths)[::97]:  # and every kind of real path, dotted provenance keys included
+        assert _names_a_field(data, path)
+
+
+def test_equal_fluid_tables_share_one_fitted_fluid(reference):
+    # a design study's variants do not fit their oil again; another table is fitted anew
+    variant = reference.with_values({"clutches.*.clearance_mm": 0.21})
+    assert variant.fluid_model is reference.fluid_model
+    thinner = reference.with_values({"fluid.dynamic_viscosity_pa_s": [v * 0.9 for v in reference.fluid.dynamic_viscosity_pa_s]})
+    assert thinner.fluid_model is not reference.fluid_model
+    assert thinner.fluid_model.properties(40.0).dynamic_viscosity == pytest.approx(
+        0.9 * reference.fluid_model.properties(40.0).dynamic_viscosity, rel=1e-9)
+
+
 def test_toml_round_trip_is_exact(reference, tmp_path):
     first = tmp_path / "first.toml"
     reference.to_toml(first)

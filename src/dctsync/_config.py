@@ -103,25 +103,39 @@ def checked_value(field, value):
     text must hold no control characters, and a name no line break either.
     """
     extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
-    is_name = any(getattr(rule, "max_length", None) == NAME_CHARS for rule in field.metadata)
+    kind = type(value)
+    if kind is float or kind is int:  # one number, what most fields hold: the checks below, without the loop
+        if kind is float and not math.isfinite(value):
+            allowed = f" {range_text(extra)}{range_note(extra)}" if "plausible_range" in extra else ""
+            raise ValueError(f"must be a finite number{allowed}")
+        problem = range_problem(value, extra) if "plausible_range" in extra else None
+        if problem:
+            raise ValueError(problem)
+        return value
     several = isinstance(value, (list, tuple, dict))
     items = value.items() if isinstance(value, dict) else enumerate(value if several else [value])
     for index, item in items:
-        where = f"item {index} = {echo(item)}: " if several else ""
         if isinstance(item, str):
+            is_name = any(getattr(rule, "max_length", None) == NAME_CHARS for rule in field.metadata)
             bad = set(item) & (_CONTROL | ({"\n"} if is_name else set()))
             if bad:
-                raise ValueError(f"{where}must not hold control characters{' or line breaks' if is_name else ''} (found {echo(min(bad))})")
+                raise ValueError(f"{_item(several, index, item)}must not hold control characters"
+                                 f"{' or line breaks' if is_name else ''} (found {echo(min(bad))})")
             continue
         if not isinstance(item, (int, float)) or isinstance(item, bool):
             continue
         if isinstance(item, float) and not math.isfinite(item):
             allowed = f" {range_text(extra)}{range_note(extra)}" if "plausible_range" in extra else ""
-            raise ValueError(f"{where}must be a finite number{allowed}")
+            raise ValueError(f"{_item(several, index, item)}must be a finite number{allowed}")
         problem = range_problem(item, extra) if "plausible_range" in extra else None
         if problem:
-            raise ValueError(where + problem)
+            raise ValueError(_item(several, index, item) + problem)
     return value
+
+
+def _item(several: bool, index, item) -> str:
+    """``item 2 = 0.5: `` before a message about one item of a list or table (written only for a refusal)."""
+    return f"item {index} = {echo(item)}: " if several else ""
 
 
 class ConfigError(ValueError):

@@ -38,7 +38,7 @@ class _Section(BaseModel):
     @classmethod
     def _plausible(cls, value, info):
         """Every number finite and inside its field's plausible range; no control characters in text."""
-        return checked_value(cls.model_fields[info.field_name], value)
+        return checked_value(cls.__pydantic_fields__[info.field_name], value)  # (model_fields: a slower descriptor)
 
 
 def _name_field(default=PydanticUndefined, what="Name"):
@@ -80,8 +80,23 @@ class FluidTable(_Section):
                                                                   "range_source": ASSUMED})
 
     def build(self) -> Fluid:
-        return Fluid(self.temperature_c, self.density_kg_m3, self.dynamic_viscosity_pa_s,
-                     self.surface_tension_n_m, valid_range_c=self.valid_range_c, name=self.name)
+        """The :class:`~dctsync.fluid.Fluid` of this table, fitted once per distinct table (a design study's
+        transmission variants share their oil; a Fluid is immutable but for its memo of properties)."""
+        key = (tuple(self.temperature_c), tuple(self.density_kg_m3), tuple(self.dynamic_viscosity_pa_s),
+               tuple(self.surface_tension_n_m), tuple(self.valid_range_c), self.name)
+        fluid = _FLUIDS.get(key)
+        if fluid is None:
+            fluid = Fluid(self.temperature_c, self.density_kg_m3, self.dynamic_viscosity_pa_s,
+                          self.surface_tension_n_m, valid_range_c=self.valid_range_c, name=self.name)
+            if len(_FLUIDS) >= _FLUIDS_KEPT:
+                _FLUIDS.clear()
+            _FLUIDS[key] = fluid
+        return fluid
+
+
+#: Fluids built from tables, by table (:meth:`FluidTable.build`).
+_FLUIDS: dict = {}
+_FLUIDS_KEPT = 64
 
 
 class GearMedium(_Section):

@@ -113,7 +113,8 @@ class Transmission(_Section):
     @classmethod
     def _earlier_provenance_keys(cls, data):
         """Provenance of ``clutches.<pack>.flow_rate_l_min`` (files before 0.2) names its new field."""
-        if isinstance(data, dict) and isinstance(data.get("provenance"), dict):
+        if isinstance(data, dict) and isinstance(data.get("provenance"), dict) and any(
+                isinstance(key, str) and key.endswith(".flow_rate_l_min") for key in data["provenance"]):
             renamed = {re.sub(r"^(clutches\.\w+)\.flow_rate_l_min$", r"\1.cooling.open_flow_l_min", key): value
                        for key, value in data["provenance"].items()}
             if renamed != data["provenance"]:
@@ -388,9 +389,9 @@ class Transmission(_Section):
         if self.engine.max_speed_rpm <= self.engine.idle_speed_rpm:
             problems.append(("engine.max_speed_rpm", f"= {self.engine.max_speed_rpm:g}: must be greater than "
                              f"idle_speed_rpm = {self.engine.idle_speed_rpm:g}"))
-        fields = _field_paths(self.to_dict())
+        data = self.to_dict()
         for key in self.provenance:
-            if key not in fields:
+            if not _names_a_field(data, key):
                 problems.append((f"provenance.{echo(key)[1:-1]}", "names no field of this file"))
         return problems
 
@@ -485,19 +486,25 @@ def _assign(node, keys, value, path):
             node[index] = int(value) if whole and isinstance(current, int) and not isinstance(current, bool) else value
 
 
-def _field_paths(data, prefix="") -> set[str]:
-    paths = set()
-    if isinstance(data, dict):
-        for key, value in data.items():
-            path = f"{prefix}{key}"
-            paths.add(path)
-            paths |= _field_paths(value, path + ".")
-    elif isinstance(data, list):
-        for index, value in enumerate(data):
-            path = f"{prefix}{index}"
-            paths.add(path)
-            paths |= _field_paths(value, path + ".")
-    return paths
+def _names_a_field(node, path: str) -> bool:
+    """Whether ``path`` (``"gears.2.synchroniser.cone_friction"``) names a table, list item or value of ``node``.
+
+    A table key may hold dots itself (the provenance table's keys): each key that starts the path is tried.
+    """
+    if isinstance(node, list):
+        first, dot, rest = path.partition(".")
+        if not (first.isdigit() and str(int(first)) == first and int(first) < len(node)):
+            return False
+        return not dot or _names_a_field(node[int(first)], rest)
+    if not isinstance(node, dict):
+        return False
+    if path in node:
+        return True
+    first, dot, rest = path.partition(".")
+    if dot and first in node and _names_a_field(node[first], rest):
+        return True
+    return any(path.startswith(key + ".") and _names_a_field(node[key], path[len(key) + 1:]) for key in node
+               if isinstance(key, str) and "." in key)
 
 
 def reference_transmission_path() -> Path:

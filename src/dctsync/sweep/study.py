@@ -276,7 +276,7 @@ class Study(_Section):
     @classmethod
     def _printable(cls, value, info):
         """No control characters in text a summary or a report prints (a name no line break either)."""
-        return checked_value(cls.model_fields[info.field_name], value)
+        return checked_value(cls.__pydantic_fields__[info.field_name], value)
 
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
     _path: Path | None = PrivateAttr(default=None)
