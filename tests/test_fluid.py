@@ -54,6 +54,19 @@ def test_vogel_fit_passes_exactly_through_the_three_viscosities():
     np.testing.assert_allclose(viscosity, [0.239, 0.029, 0.015], rtol=1e-10)
 
 
+def test_three_point_vogel_is_the_closed_form_and_refuses_points_on_no_vogel_curve():
+    # (t1 - t0)(t2 - C) = R (t2 - t0)(t1 - C) with R = (l0 - l1)/(l0 - l2): a Vogel law through any three
+    # viscosities that fall convexly enough; its middle point lies on the curve to rounding
+    from dctsync.fluid import fit_vogel, vogel_viscosity
+
+    a, b, c = fit_vogel([0.0, 40.0, 60.0], [0.239, 0.029, 0.015])
+    assert vogel_viscosity(40.0, a, b, c) == pytest.approx(0.029, rel=1e-13)
+    assert c - 273.15 == pytest.approx(-100.05, abs=0.01)  # docs/models.md
+    # log(mu) falling linearly or concavely in T has no Vogel curve with C below the table
+    with pytest.raises(ValueError, match="dynamic_viscosity: these three points lie on no Vogel curve"):
+        fit_vogel([0.0, 40.0, 60.0], [0.1, 0.09, 0.01])
+
+
 def test_viscosity_strictly_decreasing_over_validity_range():
     temperatures = np.linspace(-40.0, 150.0, 3801)
     viscosity = atf_properties(temperatures).dynamic_viscosity

@@ -28,10 +28,10 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, least_squares
 
 from dctsync import _validation as check
 from dctsync._config import NAME_CHARS
@@ -129,18 +129,20 @@ def fit_vogel(temperature_c, dynamic_viscosity):
 
     upper = temperature_k[0] - 1.0
     if temperature_k.size == 3:
-        # Three points: choose c so that the middle point lies exactly on the curve.
-        t0, t1, t2 = temperature_k
-        l0, l1, l2 = log_mu
-
-        def middle_mismatch(c_kelvin):
-            ratio = (1.0 / (t0 - c_kelvin) - 1.0 / (t1 - c_kelvin)) / (
-                1.0 / (t0 - c_kelvin) - 1.0 / (t2 - c_kelvin)
-            )
-            return ratio - (l0 - l1) / (l0 - l2)
-
-        c_kelvin = brentq(middle_mismatch, -1.0e4, upper)
+        # Three points: c puts the middle point exactly on the curve. With R = (l0 - l1) / (l0 - l2),
+        # (1/(t0-c) - 1/(t1-c)) / (1/(t0-c) - 1/(t2-c)) = R is linear in c once its denominators are cleared,
+        # (t1 - t0)(t2 - c) = R (t2 - t0)(t1 - c): solved exactly (no root search, no scipy.optimize at start).
+        t0, t1, t2 = (float(t) for t in temperature_k)
+        l0, l1, l2 = (float(v) for v in log_mu)
+        ratio = (l0 - l1) / (l0 - l2)
+        denominator = (t1 - t0) - ratio * (t2 - t0)
+        c_kelvin = ((t1 - t0) * t2 - ratio * (t2 - t0) * t1) / denominator if denominator != 0.0 else math.inf
+        if not -1.0e4 <= c_kelvin <= upper:
+            raise ValueError("dynamic_viscosity: these three points lie on no Vogel curve log(mu) = a + b / (T - C) "
+                             "with C below the lowest temperature; give the viscosity of a real fluid")
     else:
+        from scipy.optimize import least_squares
+
         result = least_squares(lambda c: linear_in_a_b(c[0])[2], x0=[upper - 100.0], bounds=([-1.0e4], [upper]))
         c_kelvin = float(result.x[0])
     a, b, _ = linear_in_a_b(c_kelvin)

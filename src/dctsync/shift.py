@@ -24,7 +24,7 @@ from dctsync import _validation as check
 from dctsync import cooling, operating, thermal
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
 from dctsync.drag_model import _build_drag_model
-from dctsync.engine import compiled, reference
+from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
 from dctsync.force_laws import (  # noqa: F401  (re-exported: these were dctsync.shift's)
     DOG_ALIGNMENT_ALLOWED,
@@ -225,7 +225,10 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
             _PREPARED[key] = prepared
     record = check.flag("record", record)
     model, P = prepared.model, prepared.P.copy()  # the entry's stays as built whatever an integrator does
-    integrator = compiled if engine == "compiled" else reference
+    if engine == "compiled":
+        integrator = compiled
+    else:  # (scipy.integrate, which the reference engine needs, loads in ~0.5 s: only for it)
+        from dctsync.engine import reference as integrator
     if surrogate is not None and not isinstance(surrogate, (bool, np.bool_)):
         raise ValueError(f"surrogate = {check.echo(surrogate)}: must be True, False or None (the policy)")
     use = None
