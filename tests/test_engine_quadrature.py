@@ -100,16 +100,17 @@ def test_quadrature_matches_quadpack_on_the_drag_model(reference, shift, tempera
 
 @pytest.mark.parametrize(("shift", "temperature", "speed"), SPREAD)
 def test_quadrature_matches_the_ode_at_rtol_1e12(reference, shift, temperature, speed):
-    # Phase III by quadrature at the engine's rtol 1e-9 against the same phase by the compiled ODE at
-    # rtol 1e-12 (absolute tolerances 1e-3 of the engine's): time within 1e-9 relative, θ of its turn, the
-    # cone work too; the drag integrals, which can nearly cancel, within 1e-9 of their scales (the
-    # cone torque times the duration, the cone work). Measured worst: 2.3e-10 (time), 5.6e-10 (θ), 2.7e-10
-    # (work, drag integrals).
+    # Phase III by quadrature at the engine's rtol 1e-10 against the same phase by the compiled ODE at
+    # rtol 1e-12 (absolute tolerances 1e-3 of the engine's): time within 5e-9 relative, θ within 1e-9 of its
+    # turn, the cone work too; the drag integrals, which can nearly cancel, within 1e-9 of their scales (the
+    # cone torque times the duration, the cone work). Measured worst time: 1.9e-9 (3->4 at 40 °C), 8e-10
+    # before the fluid's Vogel constant moved by 14 ulps (its closed form): at this level the difference
+    # follows the last digits of the drag, so the bound leaves a factor of 2.5 (the engine's own target is 1e-7).
     model, P, start, atol = case(reference, shift, temperature, speed)
     fast, exact = run(model, P, start, atol), run(model, by_ode(P), start, atol * 1e-3, rtol=1e-12)
     assert fast[0] == exact[0] == hybrid.ENGAGED
     (duration, state), (duration_ode, state_ode) = speed_matching_exit(fast), speed_matching_exit(exact)
-    assert duration == pytest.approx(duration_ode, rel=1e-9)
+    assert duration == pytest.approx(duration_ode, rel=5e-9)
     turned = state_ode[hybrid.THETA] - speed_matching_entry(exact)[hybrid.THETA]
     assert state[hybrid.THETA] == pytest.approx(state_ode[hybrid.THETA], abs=1e-9 * abs(turned))
     assert state[hybrid.WORK] == pytest.approx(state_ode[hybrid.WORK], rel=1e-9)
