@@ -22,6 +22,7 @@ from dctsync._config import ASSUMED, NAME_CHARS, checked_value, quantity
 from dctsync.drag.bearing import harris_coefficients
 from dctsync.drag.harris_tables import BEARING_TYPES, LUBRICATION_METHODS
 from dctsync.fluid import Fluid, PAPER_TABLE_1, REFERENCE_RANGE_C
+from dctsync.cone_friction import FRICTION_LAWS, MAX_TABLE_SPEEDS, MAX_TABLE_TEMPERATURES
 from dctsync.thermal import CONE_MATERIALS
 
 ConeMaterialName = Literal[CONE_MATERIALS]
@@ -164,6 +165,27 @@ class Synchroniser(_Section):
     cone_material: ConeMaterialName = Field("brass", description=(
         "Friction material of the rings (data/cone_materials.toml): brass, steel_molybdenum, carbon or sintered; "
         "sets the permissible specific friction work and power and the thermal properties."))
+    # Cone friction law (dctsync.cone_friction, docs/cone-friction.md).
+    cone_friction_law: Literal[FRICTION_LAWS] = Field("constant", description=(
+        "Cone friction law: constant (cone_friction, cone_static_friction), material (the Stribeck-type law of "
+        "cone_material over sliding speed, oil temperature and contact pressure) or table (cone_friction_table)."))
+    cone_friction_table_sliding_speeds_m_s: list[float] = Field(
+        default=[], max_length=MAX_TABLE_SPEEDS, title="Sliding speeds of the cone friction table [m/s]",
+        description=f"Sliding speeds at the mean cone radius [m/s] of the table law, strictly increasing from 0; 2 to "
+                    f"{MAX_TABLE_SPEEDS} points; each plausible [0, 50] m/s (plausibility, assumed).",
+        json_schema_extra={"unit": "m/s", "plausible_range": [0.0, 50.0], "range_source": ASSUMED})
+    cone_friction_table_temperatures_c: list[float] = Field(
+        default=[], max_length=MAX_TABLE_TEMPERATURES, title="Oil temperatures of the cone friction table [°C]",
+        description=f"Oil temperatures [°C] of the table's rows, strictly increasing; none (one row for every "
+                    f"temperature) to {MAX_TABLE_TEMPERATURES}; each plausible [-60, 250] °C (plausibility, assumed).",
+        json_schema_extra={"unit": "°C", "plausible_range": [-60.0, 250.0], "range_source": ASSUMED})
+    cone_friction_table: list[list[float]] = Field(
+        default=[], max_length=MAX_TABLE_TEMPERATURES, title="Cone friction table [-]",
+        description="Dynamic cone friction coefficient at each sliding speed, one row per table temperature (one row "
+                    "when there are none); linear between the points, held beyond the ends; each plausible (0, 0.5] "
+                    "(the range of cone_friction). The static value is cone_static_friction.",
+        json_schema_extra={"unit": "1", "plausible_range": [0.0, 0.5], "range_source": _LECHNER.format(
+            "brass 0.08-0.12, carbon 0.1-0.15")})
     ring_radial_thickness_mm: float = quantity(1.0, 10.0, "mm", "Radial thickness of a ring under its cone, for the derived ring mass",
                                                "car synchroniser rings 2.5-5 mm, with margin; assumed", default=3.5)
     ring_mass_kg: float | None = quantity(0.005, 5.0, "kg", "Mass of the rings on the ring side of all cones (derived from "
@@ -171,6 +193,45 @@ class Synchroniser(_Section):
     ring_heat_fraction: float | None = quantity(0.0, 1.0, "", "Share of the friction heat entering the rings (Blok's "
                                                 "effusivity partition when omitted)", "a fraction", default=None,
                                                 low_open=True, high_open=True)
+
+    def friction_law_problems(self, path: str) -> list[tuple[str, str]]:
+        """What makes the cone friction table unusable though each number is plausible alone."""
+        speeds, temperatures, rows = (self.cone_friction_table_sliding_speeds_m_s, self.cone_friction_table_temperatures_c,
+                                      self.cone_friction_table)
+        if self.cone_friction_law != "table" and not speeds and not temperatures and not rows:
+            return []
+        problems = []
+        if self.cone_friction_law != "table":
+            return [(f"{path}.cone_friction_law", f"= {self.cone_friction_law!r}: must be 'table' when a "
+                     "cone_friction_table is given (or leave the table out)")]
+        if not 2 <= len(speeds) <= MAX_TABLE_SPEEDS:
+            problems.append((f"{path}.cone_friction_table_sliding_speeds_m_s", f"has {len(speeds)} points: a table "
+                             f"friction law needs 2 to {MAX_TABLE_SPEEDS}"))
+        if speeds and speeds[0] != 0.0:
+            problems.append((f"{path}.cone_friction_table_sliding_speeds_m_s.0", f"= {speeds[0]:g}: must be 0 (the "
+                             "table starts at standstill)"))
+        for name, values in (("cone_friction_table_sliding_speeds_m_s", speeds),
+                             ("cone_friction_table_temperatures_c", temperatures)):
+            for index in range(1, len(values)):
+                if not values[index] > values[index - 1]:
+                    problems.append((f"{path}.{name}.{index}", f"= {values[index]:g}: must be greater than the value "
+                                     f"before it ({values[index - 1]:g}); the points increase strictly"))
+                    break
+        n_rows = max(len(temperatures), 1)
+        if len(rows) != n_rows:
+            problems.append((f"{path}.cone_friction_table", f"has {len(rows)} rows: must have one per "
+                             f"cone_friction_table_temperatures_c ({n_rows})"))
+        for r, row in enumerate(rows):
+            if len(row) != len(speeds):
+                problems.append((f"{path}.cone_friction_table.{r}", f"has {len(row)} values: must have one per "
+                                 f"cone_friction_table_sliding_speeds_m_s ({len(speeds)})"))
+                continue
+            for k, value in enumerate(row):
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value <= 0.5:
+                    problems.append((f"{path}.cone_friction_table.{r}.{k}", f"= {value!r}: must be a number greater "
+                                     "than 0 and at most 0.5"))
+                    break
+        return problems
 
     @property
     def mean_cone_radius(self):

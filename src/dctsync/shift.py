@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dctsync import _validation as check
-from dctsync import cooling, operating, thermal
+from dctsync import cone_friction, cooling, operating, thermal
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
 from dctsync.drag_model import _build_drag_model
 from dctsync.engine import compiled, reference
@@ -82,10 +82,12 @@ INITIAL_SPEED_RANGE_RPM = (-20000.0, 20000.0)
 
 
 def shift_parameters(transmission: Transmission, target: int, sleeve_speed: float, *, sleeve_force_n=None,
-                     dog_alignment=0.5, drag=None, time_limit_s=0.5, actuator: Actuator | None = None) -> np.ndarray:
+                     dog_alignment=0.5, drag=None, time_limit_s=0.5, actuator: Actuator | None = None,
+                     temperature_c: float = 40.0) -> np.ndarray:
     """The engine's parameter vector ``P`` for one engagement (see :mod:`dctsync.engine.model`).
 
-    ``actuator`` (default the transmission's) gives the mass, damping, force and force law.
+    ``actuator`` (default the transmission's) gives the mass, damping, force and force law; ``temperature_c``
+    [°C] is the oil's, which the cone friction law reads (:mod:`dctsync.cone_friction`).
     """
     gear = transmission.gear(target)
     sync = gear.synchroniser
@@ -121,6 +123,7 @@ def shift_parameters(transmission: Transmission, target: int, sleeve_speed: floa
     P[hybrid.P_CLASH_SLIP] = sync.clash_slip_rpm * RPM
     P[hybrid.P_ENGAGE_TRAVEL] = sync.engagement_travel_mm / 1000.0
     force_law_slots(actuator, P)
+    cone_friction.friction_slots(sync, temperature_c, P[hybrid.P_MU_FIRST:])
     _run_slots(P, dog_alignment, drag, time_limit_s)
     return P
 
@@ -332,7 +335,7 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
     else:
         initial_speed = _within("initial_target_speed_rpm", initial_target_speed_rpm, *INITIAL_SPEED_RANGE_RPM, "rpm") * RPM
     P = _parameters(transmission, target, sleeve_speed, sleeve_force_n, float(dog_alignment), drag, time_limit_s,
-                    actuator, parameters, changes, film_start)
+                    actuator, parameters, temperature_c, changes, film_start)
     energy_scale = 0.5 * P[hybrid.P_INERTIA] * (initial_speed - sleeve_speed) ** 2
     if initial_speed not in notes:  # the fluid and range checks cost more than the engine: once per start speed
         if len(notes) >= _NOTES_PER_MODEL:
@@ -392,19 +395,21 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
 
 
 def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignment, drag, time_limit_s, actuator,
-                cache: dict, flow_changes=(), initial_film=-1.0) -> np.ndarray:
+                cache: dict, temperature_c, flow_changes=(), initial_film=-1.0) -> np.ndarray:
     """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the model
-    cache entry's, by force) when the actuator is the transmission's; the run's slots written afresh."""
+    cache entry's, by force: the entry is one temperature's) when the actuator is the transmission's; the run's
+    slots written afresh."""
     if actuator is not transmission.actuator:
         P = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
-                             dog_alignment=dog_alignment, drag=drag, time_limit_s=time_limit_s, actuator=actuator)
+                             dog_alignment=dog_alignment, drag=drag, time_limit_s=time_limit_s, actuator=actuator,
+                             temperature_c=temperature_c)
         _run_slots(P, dog_alignment, drag, time_limit_s, flow_changes, initial_film)
         return P
     if sleeve_force_n not in cache:
         if len(cache) >= _NOTES_PER_MODEL:
             cache.clear()
         cache[sleeve_force_n] = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
-                                                 actuator=actuator)
+                                                 actuator=actuator, temperature_c=temperature_c)
     P = cache[sleeve_force_n].copy()
     _run_slots(P, dog_alignment, drag, time_limit_s, flow_changes, initial_film)
     return P

@@ -140,7 +140,9 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
     for phase in (hybrid.SPEED_MATCHING, hybrid.UNBLOCKING, hybrid.DOG_INDEXING):
         rows = phases == phase
         if phase == hybrid.SPEED_MATCHING:
-            cone[rows] = P[hybrid.P_CONE] * C[hybrid.C_CONE_DIRECTION] * fraction[rows]  # fixed at the phase's entry
+            cone[rows] = P[hybrid.P_CONE] * C[hybrid.C_CONE_DIRECTION] * fraction[rows]  # direction fixed at the entry
+            if P[hybrid.P_MU_FIRST] != 0.0:  # a friction law: the mu of each row's slip and force
+                cone[rows] *= [hybrid.friction_ratio(w - sleeve, f, P) for w, f in zip(omega[rows], fraction[rows])]
             index[rows] = P[hybrid.P_INDEX] * fraction[rows]
         elif phase == hybrid.UNBLOCKING:
             index[rows] = P[hybrid.P_INDEX] * fraction[rows]

@@ -447,7 +447,7 @@ def _synchroniser_problems(sync: Synchroniser, path: str) -> list[tuple[str, str
     within one tooth, the cone inside the ring's teeth, and stiction that holds at least what
     sliding does.
     """
-    problems = []
+    problems = sync.friction_law_problems(path)
     if sync.cone_static_friction < sync.cone_friction:
         problems.append((f"{path}.cone_static_friction", f"= {sync.cone_static_friction:g}: must be at least "
                          f"cone_friction = {sync.cone_friction:g} (static friction is never below dynamic)"))

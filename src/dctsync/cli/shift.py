@@ -108,7 +108,7 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
                      markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(1)
     if not as_json:
-        _print_shift(result)
+        _print_shift(result, trans.gear(result.target_gear).synchroniser)
         if advice is not None:
             console.print(f"[bold]to engage[/]: {escape(advice['text'])}", markup=True, highlight=False)
         _print_thermal(result, trans.gear(result.target_gear).synchroniser)
@@ -176,7 +176,9 @@ def _check_force_law(trans: Transmission, force_profile: Optional[str], times: d
                        f"points; it has {points}")
 
 
-def _print_shift(result):
+def _print_shift(result, synchroniser):
+    from dctsync.cone_friction import friction_range
+
     m = result.metrics
     law = ", ".join([f"{result.force_profile['law']} law"] + [
         f"{key} {value if isinstance(value, list) else format(value, 'g')}"
@@ -191,6 +193,14 @@ def _print_shift(result):
                   f"({escape(law)}); "
                   f"T_C {m['cone_torque_nm']:.1f} N m, T_I {m['index_torque_nm']:.1f} N m")
     console.print(_open_clutch_line(clutch), highlight=False)
+    if synchroniser.cone_friction_law != "constant" and math.isfinite(m["speed_matching_slip_rpm"]):
+        low, high = friction_range(synchroniser, result.temperature_c, m["speed_matching_slip_rpm"],
+                                   m["synchronising_force_n"] if math.isfinite(m["synchronising_force_n"])
+                                   else m["sleeve_force_n"])
+        console.print(f"cone friction: {synchroniser.cone_friction_law} law"
+                      f"{f' ({synchroniser.cone_material})' if synchroniser.cone_friction_law == 'material' else ''}, "
+                      f"mu {low:.4f} to {high:.4f} over speed matching (T_C above is at cone_friction "
+                      f"{synchroniser.cone_friction:g})", highlight=False)
     for reason in result.extrapolation_reasons:
         console.print(f"[yellow]extrapolated[/]: {escape(reason)}", markup=True, highlight=False)
     timeline = _table("Phase timeline")

@@ -266,7 +266,7 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
     params = np.ascontiguousarray(np.stack([models[j].table for j in inverse]))
     overrides = {("synchroniser", name): frame[name].to_numpy() for name in GEOMETRY}
     P = batch.parameter_matrix(transmission, target, sleeve_speed, frame["sleeve_force_n"].to_numpy(),
-                               np.full(n, float(dog_alignment)), float(time_limit_s), overrides)
+                               np.full(n, float(dog_alignment)), float(time_limit_s), overrides, temperature_c)
     if drag != "model":
         P[:, hybrid.P_CONSTANT_FLAG] = 1.0
         P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(first, float(drag))

@@ -79,6 +79,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from dctsync import cone_friction as law
 from dctsync.reflection import film_rate, film_term_row, full_film, net_drag, steady_film
 
 # Phases (index 7 is the engagement travel, reported under VI; 0 the wait before the shift, run only when the
@@ -140,7 +141,10 @@ P_FLOW_POINTS = P_START_TIME + 2
 MAX_FLOW_POINTS = 8
 P_FLOW_TIMES = P_START_TIME + 3
 P_FLOW_RATES = P_FLOW_TIMES + MAX_FLOW_POINTS
-N_PARAMS = P_FLOW_RATES + MAX_FLOW_POINTS
+# The cone friction law (dctsync.cone_friction: its layout, from this slot): the cone torques P_CONE and
+# P_CONE_STATIC are those of cone_friction and cone_static_friction; the law scales them by the mu of the moment.
+P_MU_FIRST = P_FLOW_RATES + MAX_FLOW_POINTS
+N_PARAMS = P_MU_FIRST + law.N_SLOTS
 #: Codes of the force laws in P[P_PROFILE] (the order of dctsync.sections.FORCE_PROFILES).
 CONSTANT_FORCE, RAMP_FORCE, FIRST_ORDER_FORCE, TABLE_FORCE = 0, 1, 2, 3
 
@@ -313,15 +317,49 @@ def pack_flow(t, P):
 
 
 @numba.njit(cache=True, inline="always")
-def cone_and_index(phase, P, C, fraction):
+def friction_ratio(slip, fraction, P):
+    """The cone friction coefficient of the moment over ``cone_friction`` [-]: exactly 1.0 for the constant law.
+
+    ``slip`` the idler's speed relative to the sleeve [rad/s], ``fraction`` the force fraction: the sliding speed
+    at the mean cone radius and the mean contact pressure of the force (:mod:`dctsync.cone_friction`).
+    """
+    if P[P_MU_FIRST + law.LAW] == law.CONSTANT_LAW:
+        return 1.0
+    pressure = P[P_FORCE] * fraction * P[P_MU_FIRST + law.PRESSURE_PER_NEWTON]
+    mu = law.friction_coefficient(abs(slip) * P[P_MU_FIRST + law.RADIUS], P[P_MU_FIRST + law.TEMPERATURE], pressure,
+                                  P, P_MU_FIRST)
+    return mu / P[P_MU_FIRST + law.REFERENCE]
+
+
+@numba.njit(cache=True, inline="always")
+def static_friction_ratio(fraction, P):
+    """The static cone friction coefficient of the moment over ``cone_static_friction`` [-] (1.0: constant law)."""
+    if P[P_MU_FIRST + law.LAW] == law.CONSTANT_LAW:
+        return 1.0
+    pressure = P[P_FORCE] * fraction * P[P_MU_FIRST + law.PRESSURE_PER_NEWTON]
+    mu = law.static_friction_coefficient(P[P_MU_FIRST + law.TEMPERATURE], pressure, P, P_MU_FIRST)
+    return mu / P[P_MU_FIRST + law.STATIC_REFERENCE]
+
+
+@numba.njit(cache=True, inline="always")
+def cone_torque_at(cone, slip, fraction, P):
+    """The signed cone torque of the moment [N m]: ``cone`` (the torque at ``cone_friction`` and the force
+    ``fraction``) scaled by :func:`friction_ratio` at ``slip`` [rad/s]; ``cone`` itself for the constant law."""
+    if P[P_MU_FIRST + law.LAW] == law.CONSTANT_LAW:
+        return cone
+    return cone * friction_ratio(slip, fraction, P)
+
+
+@numba.njit(cache=True, inline="always")
+def cone_and_index(phase, P, C, fraction, slip):
     """(torque the synchroniser passes to the idler, index torque magnitude) in ``phase`` [N m].
 
-    The first is the cone torque in III, and the index torque carried through the stuck cone (IV)
+    The first is the cone torque in III (with the friction of the moment, at ``slip`` [rad/s]), and the index torque carried through the stuck cone (IV)
     or the dog-chamfer torque (VI); it loads the target mesh and, in III, drives the gear. All are
     proportional to the actuator force: ``fraction`` of the settled one.
     """
     if phase == SPEED_MATCHING:
-        return C[C_CONE_DIRECTION] * P[P_CONE] * fraction, P[P_INDEX] * fraction
+        return cone_torque_at(C[C_CONE_DIRECTION] * P[P_CONE] * fraction, slip, fraction, P), P[P_INDEX] * fraction
     if phase == UNBLOCKING:
         return C[C_DIRECTION] * P[P_INDEX] * fraction, P[P_INDEX] * fraction
     if phase == DOG_INDEXING:  # the dog torque passes the target mesh
@@ -345,7 +383,7 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[X] = y[V]
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
         return 0.0
-    cone, _ = cone_and_index(phase, P, C, fraction)
+    cone, _ = cone_and_index(phase, P, C, fraction, slip)
     drag = drag_torque(y[OMEGA], cone, phase_film(phase), clutch_film(y, C), P, kind, dk, dc, params, on_idler,
                        target_cone, scratch)
     if phase == NEUTRAL:  # the sleeve waits in neutral; the target side free-wheels
@@ -360,7 +398,7 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[OMEGA] = drag / P[P_INERTIA]
     elif phase == SPEED_MATCHING:
         out[OMEGA] = (cone + drag) / P[P_INERTIA]
-        out[WORK] = P[P_CONE] * fraction * abs(slip)
+        out[WORK] = P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip)
         out[DRAG_INT] = drag
         out[SLIP_DRAG_INT] = slip * drag
     else:  # UNBLOCKING or DOG_INDEXING: sleeve travel tied to the relative rotation
@@ -651,15 +689,16 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         if y[OMEGA] == P[P_SLEEVE_SPEED] and cone == C[C_SCAN_CONE] and not np.isnan(C[C_SCAN_PEAK]):
             C[C_PEAK_DRAG] = C[C_SCAN_PEAK]  # the same samples at the same cone torque: the entry's scan has them
         else:
-            C[C_PEAK_DRAG] = _peak_drag(C[C_MATCH_START_SPEED], y[OMEGA], cone, P, kind, dk, dc,
+            C[C_PEAK_DRAG] = _peak_drag(C[C_MATCH_START_SPEED], y[OMEGA], cone, fraction, P, kind, dk, dc,
                                         params, on_idler, target_cone, scratch)
     if phase == DOG_INDEXING:  # the chamfer's axial impulse over this indexing: G(exit) - G(entry)
         C[C_DOG_IMPULSE] += _axial_momentum_balance(t, y, P)
     if guard == 0:
         if phase == SPEED_MATCHING:
-            cone = C[C_CONE_DIRECTION] * P[P_CONE] * fraction
+            ratio = friction_ratio(slip, fraction, P)
+            cone = cone_torque_at(C[C_CONE_DIRECTION] * P[P_CONE] * fraction, slip, fraction, P)
             drag = drag_torque_call(y[OMEGA], cone, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
-            if C[C_CONE_DIRECTION] * (cone + drag) < STALL_FRACTION * P[P_CONE] * fraction:
+            if C[C_CONE_DIRECTION] * (cone + drag) < STALL_FRACTION * P[P_CONE] * fraction * ratio:
                 return _finish(C, t, NO_SYNCHRONISATION, STALL_REASON)
         return _finish(C, t, TIMEOUT, 8)
     if phase == NEUTRAL:
@@ -673,8 +712,8 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
             # sleeve travels on (the lightly loaded cone's torque is neglected, as the ring's).
             C[C_RING_BLOCKED] = 1.0
             return RING_ROTATION
-        if P[P_INDEX] > P[P_CONE]:  # eq 16: both are proportional to the force, which cancels
-            return _finish(C, t, NO_BLOCKING, 5)
+        if P[P_INDEX] > P[P_CONE] * friction_ratio(slip, fraction, P):  # eq 16 at the mu of the moment; the force
+            return _finish(C, t, NO_BLOCKING, 5)  # cancels but for the contact pressure's share in mu
         C[C_RING_IMPACT_ENERGY] = 0.5 * P[P_MASS] * y[V] * y[V]
         y[V] = 0.0
         drag = drag_torque_call(y[OMEGA], 0.0, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
@@ -685,29 +724,34 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         C[C_CONE_DIRECTION] = direction
         C[C_SLIP_MATCH_START] = slip
         C[C_MATCH_START_SPEED] = y[OMEGA]
-        C[C_PEAK_POWER] = P[P_CONE] * fraction * abs(slip)
-        # The torque toward synchronism grows with the force (the mesh loses less than it carries): a
-        # stall at the largest force the actuator will still reach is a stall for the rest of the run.
-        cone = direction * P[P_CONE] * largest_force_fraction_ahead(t, P)
-        drag = drag_torque_call(y[OMEGA], cone, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+        C[C_PEAK_POWER] = P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip)
+        # The torque toward synchronism grows with the force (the mesh loses less than it carries; a friction law's
+        # pressure term lowers mu far less than the force raises it): a stall at the largest force the actuator
+        # will still reach is a stall for the rest of the run. cone: at cone_friction, the scans' samples scale it.
+        ahead = largest_force_fraction_ahead(t, P)
+        cone = direction * P[P_CONE] * ahead
+        entry_cone = cone_torque_at(cone, slip, ahead, P)
+        drag = drag_torque_call(y[OMEGA], entry_cone, False, film, P, kind, dk, dc, params, on_idler, target_cone,
+                                scratch)
         C[C_PEAK_DRAG] = abs(drag)
         if dynamic:
             # The drag depends on the film as well as the speed, and the film moves: a stall is certain at the
             # entry only where no film state from a dry to a full gap would let the speeds match
             # (_certain_stall); else the time limit decides (STALL_FRACTION).
-            if direction * (cone + drag) <= 0.0 and _certain_stall(y[OMEGA], direction, cone, P, C, kind, dk, dc,
-                                                                   params, on_idler, target_cone, scratch):
+            if direction * (entry_cone + drag) <= 0.0 and _certain_stall(y[OMEGA], direction, cone, ahead, P, C, kind, dk,
+                                                                         dc, params, on_idler, target_cone, scratch):
                 return _finish(C, t, NO_SYNCHRONISATION, STALL_REASON)
             C[C_SCAN_PEAK] = np.nan
             C[C_SCAN_CONE] = cone
             C[C_PEAK_DRAG] = 0.0  # the steps' largest from here (observe)
             return _enter(SPEED_MATCHING, t, y, C)
-        if direction * (cone + drag) <= 0.0:
+        if direction * (entry_cone + drag) <= 0.0:
             return _finish(C, t, NO_SYNCHRONISATION, STALL_REASON)
-        stall, peak = _stall_speed(y[OMEGA], direction, cone, drag, P, kind, dk, dc, params, on_idler, target_cone,
-                                   scratch)
+        stall, peak = _stall_speed(y[OMEGA], direction, cone, ahead, drag, P, kind, dk, dc, params, on_idler,
+                                   target_cone, scratch)
         if np.isfinite(stall):
-            C[C_PEAK_DRAG] = _peak_drag(y[OMEGA], stall, cone, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+            C[C_PEAK_DRAG] = _peak_drag(y[OMEGA], stall, cone, ahead, P, kind, dk, dc, params, on_idler, target_cone,
+                                        scratch)
             return _finish(C, t, NO_SYNCHRONISATION, STALL_REASON)
         # The exit samples the peak drag from this speed (C_MATCH_START_SPEED): the scan's samples, to the bit.
         C[C_SCAN_PEAK] = peak
@@ -719,7 +763,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         index = P[P_INDEX] * fraction  # the static cone and index torques at the force of this instant
         drag = drag_torque_call(y[OMEGA], direction * index, False, film, P, kind, dk, dc, params, on_idler, target_cone,
                            scratch)
-        if abs(drag) > P[P_CONE_STATIC] * fraction and direction * drag < 0.0:
+        if abs(drag) > P[P_CONE_STATIC] * fraction * static_friction_ratio(fraction, P) and direction * drag < 0.0:
             return _finish(C, t, BLOCK_OUT, 3)
         if index + direction * drag <= 0.0:
             return _finish(C, t, BLOCK_OUT, 2)
@@ -767,7 +811,8 @@ def _sample_speed(omega_start, omega_end, i):
 
 
 @numba.njit(cache=True)
-def _stall_speed(omega_start, direction, cone, entry_drag, P, kind, dk, dc, params, on_idler, target_cone, scratch):
+def _stall_speed(omega_start, direction, cone, fraction, entry_drag, P, kind, dk, dc, params, on_idler, target_cone,
+                 scratch):
     """The first sampled speed short of synchronism where the drag stalls speed matching, and the peak drag.
 
     In phase III the torque on the gear, cone plus drag, depends on its speed alone: the speed is a
@@ -776,7 +821,8 @@ def _stall_speed(omega_start, direction, cone, entry_drag, P, kind, dk, dc, para
     interior points from ``omega_start`` to the sleeve speed, the speeds can never match: the run is
     a stall (reason 9) decided at the phase's entry instead of at the time limit. A stall between two
     samples, or between the last one and synchronism, is still found at the time limit
-    (:data:`STALL_FRACTION`). ``cone`` is the signed cone torque the stall is judged at and
+    (:data:`STALL_FRACTION`). ``cone`` is the signed cone torque at ``cone_friction`` and the force ``fraction``
+    the stall is judged at (each sample takes the friction of its slip, :func:`cone_torque_at`) and
     ``entry_drag`` the drag at ``omega_start`` with it [N m].
 
     Returns ``(stall speed [rad/s], NaN)`` at a stall, else ``(NaN, peak)``: ``peak`` the largest |drag|
@@ -787,17 +833,19 @@ def _stall_speed(omega_start, direction, cone, entry_drag, P, kind, dk, dc, para
     peak = max(0.0, abs(entry_drag))
     for i in range(1, PEAK_SAMPLES - 1):
         omega = _sample_speed(omega_start, sleeve, i)
-        drag = drag_torque_call(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
-        if direction * (cone + drag) <= 0.0:
+        torque = cone_torque_at(cone, omega - sleeve, fraction, P)
+        drag = drag_torque_call(omega, torque, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+        if direction * (torque + drag) <= 0.0:
             return omega, np.nan
         peak = max(peak, abs(drag))
     last = _sample_speed(omega_start, sleeve, PEAK_SAMPLES - 1)
-    drag = drag_torque_call(last, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+    drag = drag_torque_call(last, cone_torque_at(cone, last - sleeve, fraction, P), False, np.nan, P, kind, dk, dc,
+                            params, on_idler, target_cone, scratch)
     return np.nan, max(peak, abs(drag))
 
 
 @numba.njit(cache=True)
-def _certain_stall(omega_start, direction, cone, P, C, kind, dk, dc, params, on_idler, target_cone, scratch):
+def _certain_stall(omega_start, direction, cone, fraction, P, C, kind, dk, dc, params, on_idler, target_cone, scratch):
     """Whether speed matching stalls whatever the open clutch's film does: at one of the samples of
     :func:`_stall_speed` from ``omega_start`` to the sleeve speed (both ends included) the net torque toward
     synchronism is not positive with the film at either bound, a dry gap or a full one (the clutch's drag has
@@ -807,28 +855,31 @@ def _certain_stall(omega_start, direction, cone, P, C, kind, dk, dc, params, on_
     sleeve = P[P_SLEEVE_SPEED]
     for i in range(PEAK_SAMPLES):
         omega = _sample_speed(omega_start, sleeve, i)
-        dry = direction * (cone + drag_torque_call(omega, cone, False, 0.0, P, kind, dk, dc, params, on_idler, target_cone,
-                                              scratch))
-        wet = direction * (cone + drag_torque_call(omega, cone, False, full, P, kind, dk, dc, params, on_idler, target_cone,
-                                              scratch))
+        torque = cone_torque_at(cone, omega - sleeve, fraction, P)
+        dry = direction * (torque + drag_torque_call(omega, torque, False, 0.0, P, kind, dk, dc, params, on_idler,
+                                                     target_cone, scratch))
+        wet = direction * (torque + drag_torque_call(omega, torque, False, full, P, kind, dk, dc, params, on_idler,
+                                                     target_cone, scratch))
         if max(dry, wet) <= 0.0:
             return True
     return False
 
 
 @numba.njit(cache=True)
-def _peak_drag(omega_start, omega_end, cone, P, kind, dk, dc, params, on_idler, target_cone, scratch):
+def _peak_drag(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch):
     """Largest |drag| over speed matching [N m].
 
     In phase III the drag depends on the speed alone, and the speed moves monotonically from
     ``omega_start`` to ``omega_end``; sampling that interval (not the integrator's steps) makes
-    the peak the same whichever integrator ran.
+    the peak the same whichever integrator ran. ``cone``: the signed cone torque at ``cone_friction`` and the
+    force ``fraction``, each sample's at the friction of its slip (:func:`cone_torque_at`).
     """
     peak = 0.0
+    sleeve = P[P_SLEEVE_SPEED]
     for i in range(PEAK_SAMPLES):
         omega = _sample_speed(omega_start, omega_end, i)
-        peak = max(peak, abs(drag_torque_call(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone,
-                                         scratch)))
+        peak = max(peak, abs(drag_torque_call(omega, cone_torque_at(cone, omega - sleeve, fraction, P), False, np.nan,
+                                              P, kind, dk, dc, params, on_idler, target_cone, scratch)))
     return peak
 
 
@@ -839,7 +890,9 @@ def observe(phase, t, y, dy, drag, P, C):
     if phase == TO_DOG or phase == DOG_INDEXING:
         C[C_MAX_SLIP_AFTER] = max(C[C_MAX_SLIP_AFTER], abs(y[OMEGA] - P[P_SLEEVE_SPEED]))
     if phase == SPEED_MATCHING:
-        C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * force_fraction(t, P) * abs(y[OMEGA] - P[P_SLEEVE_SPEED]))
+        fraction = force_fraction(t, P)
+        slip = y[OMEGA] - P[P_SLEEVE_SPEED]
+        C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip))
         if C[C_FILM_ROW] >= 0.0:  # the drag is not a function of the speed alone: the steps' largest
             C[C_PEAK_DRAG] = max(C[C_PEAK_DRAG], abs(drag))
     elif phase == DOG_INDEXING:

@@ -1,8 +1,9 @@
 """Speed matching (phase III) by adaptive quadrature in the gear's speed (issue 11, item 2).
 
 In phase III the sleeve stands still on the ring chamfers and, with a force fraction ``f`` that is
-constant over the phase, the torque on the gear, ``N(ω) = T_C + T_D(ω)`` with ``T_C`` the cone torque
-of :func:`dctsync.engine.model.cone_and_index` and ``T_D`` the drag of
+constant over the phase, the torque on the gear, ``N(ω) = T_C(ω) + T_D(ω)`` with ``T_C`` the cone torque
+of :func:`dctsync.engine.model.cone_and_index` (its friction law a function of the slip, the oil temperature and
+the force's pressure, all but the slip constant over the phase) and ``T_D`` the drag of
 :func:`dctsync.engine.model.drag_torque`, depends on its speed alone: the speed is a one-dimensional
 autonomous motion ``I dω/dt = N(ω)``. Its time is then a quadrature, ``dt = I dω / N(ω)``, from the
 entry speed to the sleeve's (synchronism), and so is every other state the model integrates in III:
@@ -54,9 +55,10 @@ from dctsync.engine.model import (
     TABLE_FORCE,
     THETA,
     WORK,
-    cone_and_index,
+    cone_torque_at,
     drag_torque,
     force_fraction,
+    friction_ratio,
     observe,
     rhs,
     transition,
@@ -175,14 +177,17 @@ def panel_edges(low, high, n_elements, params, edges):
 @numba.njit(cache=True, inline="always")
 def _integrands(omega, cone, fraction, P, kind, dk, dc, params, on_idler, target_cone, scratch, out, row):
     """The five integrands ``g(ω) I / N(ω)`` at ``omega`` into ``out[row, :5]``; returns the net torque
-    toward synchronism ``direction N(ω)`` [N m] (the drag evaluated once, as in the model's rhs)."""
-    drag = drag_torque(omega, cone, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
-    net = cone + drag
+    toward synchronism ``direction N(ω)`` [N m] (the drag evaluated once, as in the model's rhs). ``cone`` is the
+    signed cone torque at ``cone_friction``; at ``omega`` it takes the friction of its slip (the model's
+    :func:`~dctsync.engine.model.cone_torque_at`), a function of ω alone at a constant force."""
     slip = omega - P[P_SLEEVE_SPEED]
+    torque = cone_torque_at(cone, slip, fraction, P)
+    drag = drag_torque(omega, torque, False, np.nan, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+    net = torque + drag
     dt = P[P_INERTIA] / net
     out[row, 0] = dt
     out[row, 1] = slip * dt
-    out[row, 2] = P[P_CONE] * fraction * abs(slip) * dt
+    out[row, 2] = P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip) * dt
     out[row, 3] = drag * dt
     out[row, 4] = slip * drag * dt
     return -net if cone < 0.0 else net
@@ -347,7 +352,7 @@ def speed_matching(t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scra
         if C[C_GUARD_OFFSET + i] != 0.0:
             return SPEED_MATCHING, t, n_records
     fraction = force_fraction(t, P)
-    cone, _ = cone_and_index(SPEED_MATCHING, P, C, fraction)
+    cone = C[C_CONE_DIRECTION] * P[P_CONE] * fraction  # at cone_friction: the integrands take the friction of each speed
     if cone == 0.0 or (omega_end - omega_start) * C[C_CONE_DIRECTION] <= 0.0:
         return SPEED_MATCHING, t, n_records
     totals = np.empty(N_INTEGRALS)

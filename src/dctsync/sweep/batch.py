@@ -31,6 +31,7 @@ import math
 import numba
 import numpy as np
 
+from dctsync import cone_friction
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
 from dctsync.reflection import (
@@ -281,12 +282,12 @@ def _per_value(function, values: np.ndarray) -> np.ndarray:
 
 
 def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, sleeve_force_n, dog_alignment,
-                     time_limit_s: float = 0.5, overrides=None) -> np.ndarray:
+                     time_limit_s: float = 0.5, overrides=None, temperature_c=40.0) -> np.ndarray:
     """``(n, N_PARAMS)`` engine parameter vectors, one per sample.
 
     ``sleeve_speed`` [rad/s] is one for all samples or one per sample. Row ``i`` equals
     ``shift_parameters(transmission', target, sleeve_speed[i], sleeve_force_n=force[i],
-    dog_alignment=alignment[i], time_limit_s=time_limit_s)`` where ``transmission'`` is
+    dog_alignment=alignment[i], time_limit_s=time_limit_s, temperature_c=temperature[i])`` where ``transmission'`` is
     ``transmission`` with the target's synchroniser and the actuator fields of ``overrides``
     (``{("synchroniser" | "actuator", name): values}``) set to sample ``i``'s values. The row of
     ``shift_parameters`` is computed once; the entries that depend on the force, the alignment or
@@ -346,6 +347,14 @@ def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, slee
     P[:, hybrid.P_ALIGNMENT] = np.broadcast_to(np.asarray(dog_alignment, dtype=float), (n,))
     P[:, hybrid.P_CLASH_SLIP] = sync("clash_slip_rpm") * RPM
     P[:, hybrid.P_ENGAGE_TRAVEL] = sync("engagement_travel_mm") / 1000.0
+    # the cone friction law's slots that depend on the sample (cone_friction.friction_slots, same order of operations)
+    mu = hybrid.P_MU_FIRST
+    area_mm2 = n_cones * math.pi * sync("mean_cone_diameter_mm") * 2.0 * sync("cone_half_generatrix_mm")
+    P[:, mu + cone_friction.REFERENCE] = sync("cone_friction")
+    P[:, mu + cone_friction.STATIC_REFERENCE] = sync("cone_static_friction")
+    P[:, mu + cone_friction.TEMPERATURE] = np.broadcast_to(np.asarray(temperature_c, dtype=float), (n,))
+    P[:, mu + cone_friction.PRESSURE_PER_NEWTON] = n_cones / (cone_sin * (area_mm2 * 1e-6))
+    P[:, mu + cone_friction.RADIUS] = mean_radius
     return P
 
 

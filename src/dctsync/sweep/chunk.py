@@ -277,7 +277,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         # one layout for the group; what depends on each sample's speed and oil comes from it per sample
         model = build_drag_model(transmission, target, engaged, float(sleeve_speed[0]), float(temperatures[0]))
         kinematics = batch.group_kinematics(transmission, model, sleeve_speed)
-        P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides)
+        P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides,
+                                   temperatures)
         group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate,
                                      min_case_runs)
         status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
