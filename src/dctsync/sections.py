@@ -184,8 +184,8 @@ class Synchroniser(_Section):
         description="Dynamic cone friction coefficient at each sliding speed, one row per table temperature (one row "
                     "when there are none); linear between the points, held beyond the ends; each plausible (0, 0.5] "
                     "(the range of cone_friction). The static value is cone_static_friction.",
-        json_schema_extra={"unit": "1", "plausible_range": [0.0, 0.5], "range_source": _LECHNER.format(
-            "brass 0.08-0.12, carbon 0.1-0.15")})
+        json_schema_extra={"unit": "1", "plausible_range": [0.0, 0.5], "exclusiveMinimum": 0.0,
+                           "range_source": _LECHNER.format("brass 0.08-0.12, carbon 0.1-0.15")})
     ring_radial_thickness_mm: float = quantity(1.0, 10.0, "mm", "Radial thickness of a ring under its cone, for the derived ring mass",
                                                "car synchroniser rings 2.5-5 mm, with margin; assumed", default=3.5)
     ring_mass_kg: float | None = quantity(0.005, 5.0, "kg", "Mass of the rings on the ring side of all cones (derived from "

@@ -448,13 +448,16 @@ def _thermal_rows(work, specific_work, mean_power, peak_power, matching, fractio
 def friction_outside_material(synchroniser, cone_friction=None):
     """Whether the dynamic cone friction lies outside its material's range (bool array), and the reason.
 
-    ``cone_friction`` overrides the synchroniser's (a sweep varies it per sample).
+    ``cone_friction`` overrides the synchroniser's (a sweep varies it per sample). Only the constant friction law
+    runs at ``cone_friction``; under a material or table law (:mod:`dctsync.cone_friction`) never outside.
     """
     material = cone_material(synchroniser.cone_material)
     friction = np.asarray(synchroniser.cone_friction if cone_friction is None else cone_friction, dtype=float)
     low, high = material.friction_range
     reason = (f"cone_friction outside {low:g} to {high:g}, the range of the {material.key} cone material "
               f"({material.friction_source})")
+    if synchroniser.cone_friction_law != "constant":
+        return np.zeros(friction.shape, dtype=bool), reason
     return (friction < low) | (friction > high), reason
 
 
