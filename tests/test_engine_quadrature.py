@@ -247,7 +247,8 @@ def test_peak_drag_of_speed_matching_is_the_model_rule_in_both_engines(reference
         C = result[1]
         cone = C[hybrid.C_CONE_DIRECTION] * P[hybrid.P_CONE]
         assert C[hybrid.C_SCAN_CONE] == cone
-        peak = hybrid._peak_drag(C[hybrid.C_SLIP_MATCH_START] + sleeve, exit_speed, cone, P, *model.arrays, scratch)
+        peak = hybrid._peak_drag(C[hybrid.C_SLIP_MATCH_START] + sleeve, exit_speed, cone, 1.0, P, *model.arrays,
+                                 scratch)  # the constant force: fraction 1
         assert C[hybrid.C_PEAK_DRAG] == peak
     assert fast[1][hybrid.C_SCAN_PEAK] == fast[1][hybrid.C_PEAK_DRAG]
 
