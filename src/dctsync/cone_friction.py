@@ -22,7 +22,7 @@ A synchroniser's ``cone_friction_law`` (docs/cone-friction.md) is one of
   points and held beyond the first and the last; the static value is ``cone_static_friction``.
 
 The engine carries the law in a block of its parameter vector ``P`` from :data:`dctsync.engine.model.P_MU_FIRST`
-(the layout is this module's: :data:`LAW` ...), and the small :func:`friction_coefficient` (inlined by numba) is the
+(the layout is this module's: :data:`LAW` ...), and the small compiled :func:`friction_coefficient` is the
 one copy of the law that both integrators, the phase-III quadrature and the batch kernel evaluate. The cone torque
 of the moment is the torque built with ``cone_friction`` times ``mu / cone_friction``, which is exactly 1.0 for
 the constant law (and for a flat law at ``cone_friction``), so those results stay bit-identical.
@@ -65,7 +65,9 @@ VALUES = TEMPERATURES + MAX_TABLE_TEMPERATURES
 N_SLOTS = VALUES + MAX_TABLE_SPEEDS * MAX_TABLE_TEMPERATURES
 
 
-@numba.njit(inline="always")
+# Compiled once and called (not inlined): inlined, each of the engine's dozen call sites compiled the law again,
+# which doubled a first run's compile time; the constant law never calls it.
+@numba.njit(cache=True)
 def friction_coefficient(sliding_speed, temperature_c, pressure_pa, P, first):
     """Dynamic cone friction coefficient [-] of the law in ``P[first:first + N_SLOTS]`` (module docstring).
 
@@ -118,7 +120,7 @@ def _row(speed, P, first, row):
     return P[base + n - 1]
 
 
-@numba.njit(inline="always")
+@numba.njit(cache=True)
 def static_friction_coefficient(temperature_c, pressure_pa, P, first):
     """Static cone friction coefficient [-]: the Stribeck law at zero sliding, else ``cone_static_friction``."""
     if P[first + LAW] == STRIBECK_LAW:
