@@ -259,3 +259,48 @@ def test_bad_friction_laws_are_refused_naming_the_field(reference, updates, fiel
     assert any(path.endswith(f"synchroniser.{field}") and text in message for path, message in problems), problems
     for line in str(caught.value).splitlines():
         assert len(line) < 400
+
+
+# ----------------------------------------------------------------------------- the trace and the command line
+
+
+def _brass(reference):
+    return reference.with_values({SYNC + "cone_friction_law": "material"})
+
+
+def test_trace_cone_torque_is_the_law_at_each_row(reference):
+    """Phase III's cone_torque_nm column: the torque at cone_friction times mu / cone_friction, mu the law at the
+    row's slip and force (the kernel the engine integrates with)."""
+    transmission = _brass(reference)
+    result = simulate_shift(transmission, "4-3", 0.0, record=True)
+    rows = result.trace[result.trace.phase == "III"]
+    sync = transmission.gear(3).synchroniser
+    slip = (rows.target_speed_rpm - rows.sleeve_speed_rpm).abs().to_numpy() * RPM
+    mu = law.friction_coefficients(sync, slip * sync.mean_cone_radius, 0.0, rows.actuator_force_n.to_numpy())
+    assert mu.max() > mu.min() * 1.05  # the friction moves along the engagement
+    np.testing.assert_allclose(rows.cone_torque_nm.abs().to_numpy(),
+                               result.metrics["cone_torque_nm"] * mu / sync.cone_friction, rtol=1e-13)
+
+
+def test_shift_prints_the_friction_range_it_used(reference, tmp_path, capsys):
+    from _cli import run_cli
+
+    transmission = _brass(reference)
+    path = tmp_path / "brass.toml"
+    transmission.to_toml(path)
+    code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", "--transmission", path, width=200)
+    assert code == 0
+    m = simulate_shift(transmission, "4-3", 0.0, record=False).metrics
+    low, high = law.friction_range(transmission.gear(3).synchroniser, 0.0, m["speed_matching_slip_rpm"],
+                                   m["synchronising_force_n"])
+    assert f"cone friction: material law (brass), mu {low:.4f} to {high:.4f} over speed matching" in out
+    code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", width=200)
+    assert code == 0 and "cone friction:" not in out  # the constant law: the T_C of the line above
+
+
+def test_friction_coefficients_refuse_bad_arguments(reference):
+    sync = _brass(reference).gear(3).synchroniser
+    with pytest.raises(ValueError, match="sliding_speed_m_s"):
+        law.friction_coefficients(sync, -1.0, 40.0, 500.0)
+    with pytest.raises(ValueError, match="temperature_c"):
+        law.friction_coefficients(sync, 1.0, math.nan, 500.0)

@@ -224,7 +224,11 @@ def friction_coefficients(synchroniser, sliding_speed_m_s, temperature_c: float,
     The same kernel the engine integrates with (:func:`friction_coefficient`), at oil ``temperature_c`` [°C]; the
     mean contact pressure is that of the force (:func:`pressure_per_newton`). ``static``: the static value.
     """
-    speeds, forces = np.broadcast_arrays(np.asarray(sliding_speed_m_s, dtype=float), np.asarray(sleeve_force_n, dtype=float))
+    from dctsync import _validation as check
+
+    speeds, forces = np.broadcast_arrays(check.non_negative("sliding_speed_m_s", sliding_speed_m_s),
+                                         check.non_negative("sleeve_force_n", sleeve_force_n))
+    temperature_c = float(check.finite("temperature_c", temperature_c))
     block = np.empty(N_SLOTS)
     friction_slots(synchroniser, float(temperature_c), block)
     out = np.empty(speeds.size)
