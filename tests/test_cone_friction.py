@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+import tomli_w
 from scipy.integrate import quad
 
 from dctsync import cone_friction as law
@@ -304,3 +305,18 @@ def test_friction_coefficients_refuse_bad_arguments(reference):
         law.friction_coefficients(sync, -1.0, 40.0, 500.0)
     with pytest.raises(ValueError, match="temperature_c"):
         law.friction_coefficients(sync, 1.0, math.nan, 500.0)
+
+
+def test_a_bad_table_in_a_file_exits_2_with_one_line(reference, tmp_path, capsys):
+    from _cli import run_cli
+
+    data = reference.to_dict()
+    index = next(i for i, gear in enumerate(reference.gears) if gear.number == 3)
+    data["gears"][index]["synchroniser"].update(cone_friction_law="table", cone_friction_table=[[0.1, 0.1, 0.1]],
+                                                cone_friction_table_sliding_speeds_m_s=[0.0, 3.0, 2.0])
+    path = tmp_path / "bad.toml"
+    path.write_text(tomli_w.dumps(data), encoding="utf-8")
+    code, out, err = run_cli(capsys, "shift", "4-3", "--transmission", path)
+    assert code == 2 and out == ""
+    assert err.strip().splitlines() == ["error: gears[gear 3].synchroniser.cone_friction_table_sliding_speeds_m_s.2 = 2: "
+                                        "must be greater than the value before it (3); the points increase strictly"]
