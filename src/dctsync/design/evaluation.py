@@ -330,7 +330,7 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
     tables = _drag_tables(case, keys)
     overrides = {("synchroniser", name): geometry[:, k] for k, name in enumerate(GEOMETRY)}
     P = batch.parameter_matrix(transmission, target, sleeve_speed, designs[:, 0], np.full(n, float(dog_alignment)),
-                               float(time_limit_s), overrides)
+                               float(time_limit_s), overrides, float(temperature_c))
     if drag != "model":
         P[:, hybrid.P_CONSTANT_FLAG] = 1.0
         P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(model, float(drag))
