@@ -13,13 +13,14 @@ module              commands
 ``sweep``           ``sweep``, ``sweep-report``
 ``fmu``             ``fmu``
 ``size``            ``size``
+``fit``             ``fit``
 ==================  ==========================================================
 
 Importing the command modules registers their commands on :data:`app`, in the order ``dctsync --help`` lists
 them. The names below were ``dctsync.cli``'s before it became a package, and stay importable from here.
 """
 
-from dctsync.cli import datasheets, drag, shift, studies, sweep, fmu, size  # noqa: F401  (registers the commands)
+from dctsync.cli import datasheets, drag, shift, studies, sweep, fmu, size, fit  # noqa: F401  (registers the commands)
 from dctsync.cli.common import BadInput, app, console, errors, json_ready  # noqa: F401
 from dctsync.cli.datasheets import SCHEMA_FILES, input_schema  # noqa: F401
 from dctsync.cli.main import main  # noqa: F401

@@ -89,7 +89,7 @@ def _transmission(path: Optional[Path]) -> Transmission:
 
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 #: Options that name a file or folder: an empty value ("") would silently mean the current folder.
-PATH_OPTIONS = ("--out", "--csv", "--plot", "--transmission")
+PATH_OPTIONS = ("--out", "--csv", "--plot", "--transmission", "--clutch-drag", "--spin-down", "--shift-trace", "--fit")
 #: FMI versions dctsync fmu writes (--fmi).
 FMI_VERSIONS = (2, 3)
 

@@ -59,6 +59,8 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
           csv: Optional[Path] = typer.Option(None, "--csv", help="Write the trace as CSV (time_s unique and increasing; one row per event)."),
           dt_ms: Optional[float] = typer.Option(None, "--dt-ms", help="With --csv: write the trace on this fixed time step [ms] (0.0001 to 10), events kept as rows."),
           as_json: bool = typer.Option(False, "--json", help="Print outcome, events and metrics as JSON."),
+          fit_file: Optional[Path] = typer.Option(None, "--fit", help="A fit.json of 'dctsync fit': also give the engagement-time interval over its parameters' uncertainty (docs/fit.md)."),
+          fit_samples: int = typer.Option(200, "--fit-samples", help="With --fit: draws of the fitted parameters (1 to 20000)."),
           transmission: Optional[Path] = TRANSMISSION_OPTION):
     """Simulate one synchroniser engagement, e.g. 'dctsync shift 4-3 --temperature 40 --plot shift.png'."""
     from dctsync.shift import MAX_RESAMPLED_ROWS, simulate_shift
@@ -78,6 +80,7 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
         with _as_options(OPTION_OF):
             check_sleeve_force(sleeve_force_n)  # before any work: the rule of simulate_shift
     trans = _transmission(transmission)
+    fitted = _fit_record(fit_file, fit_samples, trans)
     _check_force_law(trans, force_profile, {"--rise-time-s": rise_time_s, "--time-constant-s": time_constant_s,
                                             "--dead-time-s": dead_time_s})
     law = {key: value for key, value in (("law", force_profile), ("rise_time_s", rise_time_s),
@@ -101,8 +104,15 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
         raise BadInput(f"--dt-ms = {dt_ms:g}: the {result.events[-1]['time_s'] * 1e3:.4g} ms run would give "
                        f"{result.resampled_rows(dt_ms * 1e-3):,} rows, more than the {MAX_RESAMPLED_ROWS:,} allowed; "
                        f"use --dt-ms {result.finest_step_s() * 1e3:.2g} or more")
+    interval = None
+    if fitted is not None and result.outcome != "did_not_finish":
+        from dctsync.fit.propagation import engagement_interval
+
+        interval = engagement_interval(trans, fitted, shift_name, temperature, result.metrics["sleeve_speed_rpm"],
+                                       sleeve_force_n=result.metrics["sleeve_force_n"], samples=fit_samples)
     if as_json:
-        _print_json({**result.to_dict(), **({"advice": advice} if advice is not None else {})})
+        _print_json({**result.to_dict(), **({"advice": advice} if advice is not None else {}),
+                     **({"fit_interval": interval} if interval is not None else {})})
     if result.outcome == "did_not_finish":  # a failure of ours, not a result: nothing written, exit 1
         errors.print(f"error: {result.shift} at {result.temperature_c:g} °C did not finish: {result.reason}",
                      markup=False, highlight=False, soft_wrap=True)
@@ -112,6 +122,8 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
         if advice is not None:
             console.print(f"[bold]to engage[/]: {escape(advice['text'])}", markup=True, highlight=False)
         _print_thermal(result, trans.gear(result.target_gear).synchroniser)
+        if interval is not None:
+            _print_interval(interval)
     with _outputs() as files:
         if csv is not None:
             _write_csv(result.trace if dt_ms is None else result.resample(dt_ms * 1e-3), csv, files)
@@ -119,6 +131,40 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
             from dctsync import plots
 
             _save_figure(plots.engagement_figure(result), plot, files)
+
+
+def _fit_record(fit_file: Optional[Path], samples: int, trans: Transmission):
+    """The fit.json ``--fit`` names, checked before any work (None without it); a transmission whose fitted fields
+    differ from the fit's values is named, since the interval is drawn about the fit's values."""
+    if fit_file is None:
+        return None
+    from dctsync.fit.parameters import FitParameter
+    from dctsync.fit.propagation import MAX_SAMPLES, read_fit
+
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise BadInput(f"--fit-samples = {samples}: must be between 1 and {MAX_SAMPLES}")
+    record = read_fit(fit_file)
+    for q, value in zip(record["parameters"], record["values"]):
+        try:
+            current = FitParameter.current_value(q, trans)
+        except (KeyError, IndexError, ZeroDivisionError, TypeError):
+            raise BadInput(f"--fit = {echo_path(fit_file)}: fits {q.path}, which the --transmission file does not have") from None
+        if abs(current - value) > 1e-9 * max(abs(value), 1e-12):
+            errors.print(f"shift: --fit: the --transmission file has {q.path} = {current:.6g}, the fit {value:.6g}: the "
+                         "interval is drawn about the fit's values (give the fitted_transmission.toml the fit wrote)",
+                         markup=False, highlight=False, soft_wrap=True)
+    return record
+
+
+def _print_interval(interval: dict) -> None:
+    """The engagement- and speed-matching-time intervals over the fit's uncertainty."""
+    for stem, label in (("engagement_time", "engagement time"), ("speed_matching_time", "speed-matching time")):
+        if interval[f"{stem}_runs"]:
+            console.print(f"{label} over the fit's uncertainty ({interval[f'{stem}_runs']} of {interval['samples']} draws of "
+                          f"{', '.join(interval['parameters'])}): {interval[f'{stem}_median_s'] * 1e3:.3f} ms, 95 % interval "
+                          f"{interval[f'{stem}_low_s'] * 1e3:.3f} to {interval[f'{stem}_high_s'] * 1e3:.3f} ms", highlight=False)
+        else:
+            console.print(f"{label} over the fit's uncertainty: no draw engaged", highlight=False)
 
 
 #: API keywords of the open clutch's flow options, as ``shift`` names them.

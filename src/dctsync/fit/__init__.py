@@ -7,7 +7,7 @@
   identifiability warnings;
 * :mod:`dctsync.fit.result`: :class:`FitResult`, its tables, JSON and the fitted transmission;
 * :mod:`dctsync.fit.propagation`: the fit's uncertainty carried into an engagement-time interval;
-* :mod:`dctsync.fit.plots`: the data against the model, with residuals.
+* :mod:`dctsync.plots.fit`: the data against the model, with residuals.
 """
 
 from dctsync.fit.fitting import fit

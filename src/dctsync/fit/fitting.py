@@ -343,8 +343,9 @@ def _parameters(transmission, parameters, notes: list) -> list[FitParameter]:
                 for _ in range(40):
                     middle = 0.5 * (accepted + refused)
                     accepted, refused = (accepted, middle) if _refusal(transmission, q.path, middle) else (middle, refused)
-                notes.append(f"{q.path}: the bound {end:g} {q.unit} of the schema is refused by this transmission "
-                             f"({problem}); the fit's bound is {accepted:.6g} {q.unit}")
+                unit = "" if q.unit == "-" else f" {q.unit}"
+                notes.append(f"{q.path}: the schema's bound {end:g}{unit} is refused by this transmission "
+                             f"({problem}); the fit's bound is {accepted:.6g}{unit}")
                 end = accepted
             ends.append(end)
         if ends != [q.low, q.high]:
@@ -448,6 +449,9 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
         ends.append((value, u))
         say(f"start {number + 1} of {len(candidates)}: objective {value:.6g}")
     best_value, best = min(ends, key=lambda item: item[0])
+    # a start that ended elsewhere and higher: another minimum (or a flat objective the search stopped on)
+    others = [u for value, u in ends if value > best_value + 1e-6 * max(1.0, best_value)
+              and np.max(np.abs(u[:len(fitted)] - best[:len(fitted)])) > 1e-3]
     raw = problem.raw(best)
     if raw is None:
         raise ValueError("no start reached a transmission the checks accept: narrow the bounds")
@@ -455,7 +459,6 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
     problem.scales = np.array([residual_noise(r, share * r.size, m) for r, m in zip(raw, problem.measured)])
     best, best_value = _least_squares(problem, best, loss, k)
     say(f"refit with the noise scales of the residuals: objective {best_value:.6g}")
-    others = [u for value, u in ends if np.max(np.abs(u[:len(fitted)] - best[:len(fitted)])) > 1e-3]
     warnings = list(notes)
     if others and len(candidates) > 1:
         warnings.append(f"{len(others)} of {len(candidates)} starts ended at other points (local minima or a flat "
@@ -470,7 +473,7 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
     warnings += identifiability_warnings(J, names, correlation)
     for j, q in enumerate(fitted):
         if best[j] < 1e-6 or best[j] > 1.0 - 1e-6:
-            warnings.append(f"{q.path} ends at its bound {q.from_scaled(best[j]):.6g} {q.unit}: the data push it beyond; "
+            warnings.append(f"{q.path} ends at its bound {q.from_scaled(best[j]):.6g}{'' if q.unit == '-' else ' ' + q.unit}: the data push it beyond; "
                             "its standard error does not apply (widen the bounds if the schema allows, or question the model)")
     dof = n - p
     threshold = float(f_distribution.ppf(CONFIDENCE, 1, dof)) * c
@@ -489,7 +492,7 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
         at_bound[j] = low_bound, high_bound
         if low_bound or high_bound:
             side = "lower" if low_bound else "upper"
-            warnings.append(f"{fitted[j].path}: the {CONFIDENCE:.0%} interval's {side} end reaches the bound: the data "
+            warnings.append(f"{fitted[j].path}: the 95 % interval's {side} end reaches the bound: the data "
                             "do not bound it there (the interval is cut at the bound)")
     seconds = time.perf_counter() - began
     say(f"fitted {len(fitted)} parameters to {n} values in {seconds:.1f} s ({problem.evaluations} model evaluations)")

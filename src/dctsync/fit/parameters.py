@@ -9,7 +9,7 @@ least-squares fit moves values continuously.
 
 The fit works in scaled coordinates ``u`` in [0, 1] so that one finite-difference step means the same for every
 parameter: logarithmic (``u = log(v / low) / log(high / low)``) when the bounds are positive and span a factor of
-:data:`LOG_SPAN` or more (a clearance, a viscosity), linear in the range otherwise (a friction coefficient from 0).
+:data:`LOG_SPAN` to :data:`MAX_LOG_SPAN` (a clearance, a viscosity), linear in the range otherwise (a friction coefficient from 0).
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ from dctsync._config import ConfigError, echo
 
 #: Bounds spanning at least this factor (both positive) are scaled logarithmically.
 LOG_SPAN = 10.0
+#: ... and at most this factor (a range from 0, nudged off it, is scaled linearly).
+MAX_LOG_SPAN = 1e6
 
 
 class ParameterError(ConfigError):
@@ -132,7 +134,8 @@ def fit_parameter(transmission, path: str, bounds=None, what: str = "") -> FitPa
         low = schema[0] + 1e-9 * (schema[1] - schema[0])  # an open end: the bound itself is not allowed
     if extra.get("exclusiveMaximum") is not None and high >= schema[1]:
         high = schema[1] - 1e-9 * (schema[1] - schema[0])
-    scale = "log" if low > 0.0 and high / low >= LOG_SPAN else "linear"
+    # an end nudged off an open 0, or narrowed towards a refused 0, is no scale: a range from 0 is linear
+    scale = "log" if low > 0.0 and LOG_SPAN <= high / low <= MAX_LOG_SPAN else "linear"
     return FitParameter(path=path, low=low, high=high, unit=unit, scale=scale)
 
 

@@ -8,7 +8,8 @@ grouped by what they show, one module each:
 * :mod:`.drag`: drag against speed (``dctsync drag``, ``dctsync components``);
 * :mod:`.engagement`: one engagement over time (``dctsync shift``, the paper's Figs 8-11 and 13);
 * :mod:`.reproduction`: the paper's study across shifts and temperatures (Figs 3-7, 12, robustness);
-* :mod:`.sizing`: a sizing's feasible region (``dctsync size``).
+* :mod:`.sizing`: a sizing's feasible region (``dctsync size``);
+* :mod:`.fit`: a fit's data against its model, with residuals (``dctsync fit``).
 
 Every figure function and constant is offered here too, as ``dctsync.plots.<name>``.
 """
@@ -33,6 +34,7 @@ from dctsync.plots.engagement import (  # noqa: E402, F401
     shift_force_figure,
     speeds_panel,
 )
+from dctsync.plots.fit import fit_figure  # noqa: E402, F401
 from dctsync.plots.legends import (  # noqa: E402, F401
     INSIDE_LOCATIONS,
     covered_data,
