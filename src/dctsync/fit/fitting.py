@@ -22,9 +22,10 @@ The statistics, in order (docs/fit.md explains them for users):
    residual variance of an M-estimator (Huber 1981, section 7.6; ``c = s^2`` for the linear loss); errors in
    each field's unit by the chain rule through the scale.
 5. **Intervals.** 95 % profile-likelihood intervals: the values of each parameter at which the objective,
-   minimised over all the others, rises by ``F(0.95; 1, n - p) c`` above its minimum (for the linear loss the
-   classical F-profile; for a robust loss its scaling by ``c`` follows Ronchetti's rho-test). Profiles follow
-   curvature and bounds the Jacobian does not; an interval that meets a bound says so.
+   minimised over all the others, rises by ``F(0.95; 1, n - p) [sum psi^2 / (n - p)] / [sum psi' / n]`` above its
+   minimum (for the linear loss the classical F-profile, ``F s^2``; for a robust loss the scaling of Ronchetti's
+   rho-test, which makes the profile agree with the covariance above where the objective is quadratic).
+   Profiles follow curvature and bounds the Jacobian does not; an interval that meets a bound says so.
 6. **Identifiability.** A warning names each pair whose correlation reaches :data:`CORRELATION_LIMIT` in
    magnitude, and any direction in which the column-normalised ``J^T J`` has an eigenvalue below
    :data:`SINGULAR_LIMIT` (its two largest parameters): the data do not tell those apart, and their separate
@@ -228,7 +229,8 @@ def jacobian(problem, u: np.ndarray) -> np.ndarray:
 
 
 def _covariance(J: np.ndarray, r: np.ndarray, loss: str, k: float):
-    """``(cov, c)``: the M-estimator covariance in the scaled parameters and its residual variance ``c``."""
+    """``(cov, c, m)``: the M-estimator covariance in the scaled parameters, its residual variance ``c`` and the
+    mean slope ``m = sum psi' / n`` of the loss's influence function."""
     n, p = J.shape
     psi, dpsi = psi_terms(r, loss, k)
     mean_dpsi = max(float(np.sum(dpsi)) / n, 1e-12)
@@ -238,7 +240,7 @@ def _covariance(J: np.ndarray, r: np.ndarray, loss: str, k: float):
         inverse = np.linalg.inv(information)
     except np.linalg.LinAlgError:
         inverse = np.linalg.pinv(information)
-    return c * inverse, c
+    return c * inverse, c, mean_dpsi
 
 
 def identifiability_warnings(J: np.ndarray, names: list[str], correlation: np.ndarray) -> list[str]:
@@ -465,7 +467,7 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
                         "objective): the best is reported; compare with more starts (--starts)")
     r = problem(best)
     J = jacobian(problem, best)
-    cov, c = _covariance(J, r, loss, k)
+    cov, c, mean_dpsi = _covariance(J, r, loss, k)
     se_u = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = cov / np.outer(se_u, se_u)
@@ -476,7 +478,8 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
             warnings.append(f"{q.path} ends at its bound {q.from_scaled(best[j]):.6g}{'' if q.unit == '-' else ' ' + q.unit}: the data push it beyond; "
                             "its standard error does not apply (widen the bounds if the schema allows, or question the model)")
     dof = n - p
-    threshold = float(f_distribution.ppf(CONFIDENCE, 1, dof)) * c
+    # near the optimum the objective rises by m (delta / se)^2 c: the end of a 95 % interval is at F m c
+    threshold = float(f_distribution.ppf(CONFIDENCE, 1, dof)) * c * mean_dpsi
     interval_u, at_bound = np.full((len(fitted), 2), np.nan), np.zeros((len(fitted), 2), dtype=bool)
     for j in range(len(fitted)):
         if intervals == "profile":

@@ -16,7 +16,8 @@ No physics is written here; each kind calls what the rest of dctsync evaluates:
     compared with the measured speeds, rather than differentiating the measured speeds: differences of noisy
     samples amplify the noise and correlate neighbouring residuals, which would make every least-squares
     standard error wrong, while speeds carry the sensor's noise once and independently. The autonomous
-    equation is integrated exactly as time against speed, ``t(omega) = integral I / T``, on a grid uniform in
+    equation is integrated exactly as time against speed, ``t(omega) = integral I / T`` (Simpson's rule; speed
+    against time between the points by cubic Hermite interpolation with the slope ``T / I``), on a grid uniform in
     the logarithm of the distance to the balance speed the gear coasts to (the first root of ``T`` in the
     direction it moves), so the approach to that speed is resolved; the start speed is a nuisance parameter of
     the fit (the first sample carries noise too).
@@ -40,7 +41,7 @@ from dctsync.fit.measurements import Measurement
 L_MIN = 1.0 / 60000.0  # m^3/s per L/min
 RPM = math.pi / 30.0  # rad/s per rpm
 #: Points of the spin-down's speed grid, and how close to the balance speed it reaches (relative distance).
-SPIN_DOWN_POINTS = 600
+SPIN_DOWN_POINTS = 1500
 SPIN_DOWN_CLOSEST = 1e-9
 #: Step of the shift trace resampled before it is interpolated at the measured times [s].
 SHIFT_TRACE_STEP_S = 5e-5
@@ -130,7 +131,8 @@ def balance_speed(model, start: float) -> float:
 
 def spin_down(transmission, measurement: Measurement, start_speed_rpm: float | None = None) -> np.ndarray:
     """Target speed at each sample [rpm] integrated from ``I d(omega)/dt = T(omega)`` (module docstring)."""
-    from scipy.integrate import cumulative_trapezoid
+    from scipy.integrate import cumulative_simpson
+    from scipy.interpolate import CubicHermiteSpline
 
     model, _, _ = spin_down_model(transmission, measurement)
     times = measurement.columns["time_s"]
@@ -144,10 +146,15 @@ def spin_down(transmission, measurement: Measurement, start_speed_rpm: float | N
     drag = net_drag_nm(model, speeds)
     # dt = I d(omega) / T and d(omega) = distance ds: dt = I distance / T ds, smooth up to the balance (T ~ distance)
     rate = model.inertia * distance / drag
-    elapsed = cumulative_trapezoid(rate, s, initial=0.0)
+    elapsed = cumulative_simpson(-rate, x=-s, initial=0.0)  # s falls from 0: integrate along -s
     if not np.all(np.diff(elapsed) > 0.0):
         raise ValueError("the net drag changes sign before the balance speed: the spin-down's model is not monotone")
-    return np.interp(times - times[0], elapsed, speeds, right=settle) / RPM
+    # speed against time between the grid's points by its own slope there, d(omega)/dt = T / I (cubic Hermite)
+    since = times - times[0]
+    inside = since <= elapsed[-1]
+    out = np.full(times.shape, settle)
+    out[inside] = CubicHermiteSpline(elapsed, speeds, drag / model.inertia)(since[inside])
+    return out / RPM
 
 
 def settled_force_n(measurement: Measurement) -> float | None:
