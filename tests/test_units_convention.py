@@ -47,6 +47,7 @@ NOT_QUANTITIES = {
     "slip_direction": "the sign of a slip: 'gear faster' or 'sleeve faster'",
     "thermal_limit": "the thermal verdict: a text",
     "time_limit_exceeded": "a flag",
+    "clutch_drag": "dctsync fit's --clutch-drag: a measurement file (its columns carry their units)",
 }
 
 
