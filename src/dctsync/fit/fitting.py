@@ -64,6 +64,9 @@ MAX_STARTS = 64
 MAX_EVALUATIONS_PER_PARAMETER = 100
 #: Residual of a candidate the transmission refuses (cross-field checks): large, finite, so the search turns back.
 REFUSED_RESIDUAL = 1e3
+#: Tolerance of the profiles' inner fits, and how closely an interval's end is found (share of the standard error).
+PROFILE_TOLERANCE = 1e-8
+PROFILE_END_SHARE = 0.002
 #: Confidence of the intervals.
 CONFIDENCE = 0.95
 #: Noise scale of a group whose samples carry none (exact, synthetic data), relative to its largest value.
@@ -192,7 +195,7 @@ def objective(r: np.ndarray, loss: str, k: float) -> float:
     return float(k * k * np.sum(rho))
 
 
-def _least_squares(problem, u0, loss, k, free=None, fixed=None, max_nfev=None):
+def _least_squares(problem, u0, loss, k, free=None, fixed=None, max_nfev=None, tolerance=1e-10):
     """scipy.optimize.least_squares of ``problem`` from ``u0`` in [0, 1]; ``free`` (indices) moves only those, the
     rest held at ``fixed``. Returns ``(u, objective)``."""
     from scipy.optimize import least_squares
@@ -210,7 +213,7 @@ def _least_squares(problem, u0, loss, k, free=None, fixed=None, max_nfev=None):
         return base, objective(problem(base), loss, k)
     start = np.clip(u0[free], 1e-9, 1.0 - 1e-9)
     result = least_squares(residuals, start, bounds=(0.0, 1.0), loss=loss, f_scale=k, diff_step=problem.step,
-                           x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                           x_scale=1.0, xtol=tolerance, ftol=tolerance, gtol=tolerance,
                            max_nfev=max_nfev or MAX_EVALUATIONS_PER_PARAMETER * (free.size + 1))
     full = base.copy()
     full[free] = result.x
@@ -281,7 +284,7 @@ def _profile(problem, u_best, best, j, se_u, threshold, loss, k, progress):
     def rise(t):
         fixed = warm[min(warm, key=lambda key: abs(key - t))].copy()
         fixed[j] = t
-        u, value = _least_squares(problem, fixed, loss, k, free=others, fixed=fixed)
+        u, value = _least_squares(problem, fixed, loss, k, free=others, fixed=fixed, tolerance=PROFILE_TOLERANCE)
         warm[t] = u
         return value - best - threshold
 
@@ -302,7 +305,8 @@ def _profile(problem, u_best, best, j, se_u, threshold, loss, k, progress):
         if outer is None:
             ends.append((bound, True))
             continue
-        ends.append((brentq(rise, inner, outer, xtol=1e-6, rtol=1e-10) if outer != inner else outer, False))
+        xtol = max(1e-8, PROFILE_END_SHARE * se_u) if math.isfinite(se_u) else 1e-6
+        ends.append((brentq(rise, inner, outer, xtol=xtol, rtol=1e-10) if outer != inner else outer, False))
         if progress:
             progress(f"profile of {problem.parameters[j].path}: {'lower' if direction < 0 else 'upper'} end found")
     return ends[0][0], ends[1][0], ends[0][1], ends[1][1]

@@ -41,8 +41,11 @@ from dctsync.fit.measurements import Measurement
 L_MIN = 1.0 / 60000.0  # m^3/s per L/min
 RPM = math.pi / 30.0  # rad/s per rpm
 #: Points of the spin-down's speed grid, and how close to the balance speed it reaches (relative distance).
-SPIN_DOWN_POINTS = 1500
+SPIN_DOWN_POINTS = 800
 SPIN_DOWN_CLOSEST = 1e-9
+#: Points of the balance speed's first grid, and how many finer grids (a tenth as many points) narrow it.
+BALANCE_GRID = 400
+BALANCE_REFINEMENTS = 4
 #: Step of the shift trace resampled before it is interpolated at the measured times [s].
 SHIFT_TRACE_STEP_S = 5e-5
 
@@ -110,23 +113,31 @@ def net_drag_nm(model, speeds_rad_s) -> np.ndarray:
 
 def balance_speed(model, start: float) -> float:
     """The speed [rad/s] a gear coasting from ``start`` [rad/s] settles at: the first root of the net drag in the
-    direction the drag turns it (found on a grid over the model's bracket, refined by Brent's method)."""
-    from scipy.optimize import brentq
-
+    direction the drag turns it, found on a grid over the model's bracket and narrowed on finer grids inside the
+    interval that holds it (each grid one vectorised evaluation; the last interval's linear root)."""
     low, high = model.equilibrium_bracket()
     low, high = min(low, start - 1.0), max(high, start + 1.0)
-    drag0 = float(net_drag_nm(model, [start])[0])
-    if drag0 == 0.0:
-        return start
-    end = high if drag0 > 0.0 else low
-    grid = np.linspace(start, end, 2001)
-    values = net_drag_nm(model, grid)
-    changed = np.flatnonzero(np.sign(values) != np.sign(drag0))
+    ends = (start, high), (start, low)
+    for a, b in ends:  # the direction the drag turns the gear: the grid's first value says it
+        grid = np.linspace(a, b, BALANCE_GRID)
+        values = net_drag_nm(model, grid)
+        if values[0] == 0.0:
+            return start
+        if (values[0] > 0.0) == (b > a):
+            break
+    changed = np.flatnonzero(np.sign(values) != np.sign(values[0]))
     if changed.size == 0:
-        raise ValueError(f"the net drag keeps its sign from {start / RPM:.6g} rpm to {end / RPM:.6g} rpm: the target gear "
-                         "settles at no speed there (check the spin-down's shift and output speed)")
+        raise ValueError(f"the net drag keeps its sign from {start / RPM:.6g} rpm to {grid[-1] / RPM:.6g} rpm: the target "
+                         "gear settles at no speed there (check the spin-down's shift and output speed)")
+    for _ in range(BALANCE_REFINEMENTS):
+        k = int(changed[0])
+        grid = np.linspace(grid[k - 1], grid[k], BALANCE_GRID // 10)
+        values = net_drag_nm(model, grid)
+        changed = np.flatnonzero(np.sign(values) != np.sign(values[0]))
+        if changed.size == 0 or values[changed[0]] == 0.0:
+            return float(grid[changed[0]] if changed.size else grid[-1])
     k = int(changed[0])
-    return float(brentq(lambda w: float(net_drag_nm(model, [w])[0]), grid[k - 1], grid[k], xtol=1e-12, rtol=1e-14))
+    return float(grid[k - 1] - values[k - 1] * (grid[k] - grid[k - 1]) / (values[k] - values[k - 1]))
 
 
 def spin_down(transmission, measurement: Measurement, start_speed_rpm: float | None = None) -> np.ndarray:
