@@ -246,16 +246,19 @@ def _covariance(J: np.ndarray, r: np.ndarray, loss: str, k: float):
     return c * inverse, c, mean_dpsi
 
 
-def identifiability_warnings(J: np.ndarray, names: list[str], correlation: np.ndarray) -> list[str]:
-    """The warnings of step 6 of the module docstring."""
+def identifiability_warnings(J: np.ndarray, names: list[str], correlation: np.ndarray, nuisances=()) -> list[str]:
+    """The warnings of step 6 of the module docstring; ``nuisances`` names the start speeds among ``names``."""
     warnings = []
     p = len(names)
     for i in range(p):
         for j in range(i + 1, p):
             if abs(correlation[i, j]) >= CORRELATION_LIMIT:
+                advice = ("its interval includes what the start speed leaves open: samples before the sleeve moves (or a "
+                          "measured start speed) narrow it" if names[j] in nuisances else
+                          "measure where they act differently, or fit one of them")
                 warnings.append(f"{names[i]} and {names[j]} are not separately identifiable from these data: correlation "
                                 f"{correlation[i, j]:+.3f} (|r| >= {CORRELATION_LIMIT:g}); only a combination of them is "
-                                "determined, not each value (measure where they act differently, or fit one of them)")
+                                f"determined, not each value ({advice})")
     norms = np.linalg.norm(J, axis=0)
     for j in np.flatnonzero(norms == 0.0):
         warnings.append(f"{names[j]} has no effect on these data: it cannot be fitted from them")
@@ -476,7 +479,7 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = cov / np.outer(se_u, se_u)
     names = [q.path for q in fitted] + [q.name for q in nuisances]
-    warnings += identifiability_warnings(J, names, correlation)
+    warnings += identifiability_warnings(J, names, correlation, {q.name for q in nuisances})
     for j, q in enumerate(fitted):
         if best[j] < 1e-6 or best[j] > 1.0 - 1e-6:
             warnings.append(f"{q.path} ends at its bound {q.from_scaled(best[j]):.6g}{'' if q.unit == '-' else ' ' + q.unit}: the data push it beyond; "
