@@ -119,6 +119,20 @@ def _check_output(path: Optional[Path], option: str, suffixes=None, inputs=(), c
             raise BadInput(f"{option} = {echo_path(path)}: is the {input_option} input file; give another name")
 
 
+def _check_out_folder(out: Optional[Path], force: bool, inputs, names, what: str) -> None:
+    """Refuse an ``--out`` folder before any work: a file, a folder that is not empty without ``--force`` (its
+    ``what`` would be overwritten), or one where a file of ``names`` would replace an input (``(option, path)``)."""
+    if out is None:
+        return
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"--out = {echo_path(out)}: is a file; give a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise BadInput(f"--out = {echo_path(out)}: is not empty; choose a new or empty folder (or --force to overwrite its {what})")
+    for option, path in inputs:
+        if path is not None and out.is_dir() and any(_same_file(out / name, path) for name in names):
+            raise BadInput(f"--out = {echo_path(out)}: would overwrite the {option} file; choose another folder")
+
+
 @contextmanager
 def _writing(option: str, path):
     """An OS error while writing ``path`` names the option: ``--csv: cannot write 'x.csv': Permission denied``.

@@ -9,14 +9,12 @@ from typing import List, Optional
 
 import typer
 
-from dctsync._config import echo_path
 from dctsync.cli.common import (
     TRANSMISSION_OPTION,
     BadInput,
+    _check_out_folder,
     _outputs,
-    _print_json,
     _reference_as_none,
-    _same_file,
     _say_if_compiling,
     _table,
     _transmission,
@@ -63,15 +61,7 @@ def fit(parameter: List[str] = typer.Option([], "--parameter", help="A transmiss
         raise BadInput("no --parameter: name the transmission fields to fit, e.g. --parameter clutches.odd.clearance_mm")
     inputs = [("--transmission", _reference_as_none(transmission))] + given
     figures = _figure_names(given)
-    if out is not None:
-        if out.exists() and not out.is_dir():
-            raise BadInput(f"--out = {echo_path(out)}: is a file; give a folder")
-        if out.is_dir() and any(out.iterdir()) and not force:
-            raise BadInput(f"--out = {echo_path(out)}: is not empty; choose a new or empty folder (or --force to overwrite its fit files)")
-        for option, path in inputs:
-            if path is not None and out.is_dir() and any(_same_file(out / name, path)
-                                                          for name in [*FIT_FILES.values(), *figures.values()]):
-                raise BadInput(f"--out = {echo_path(out)}: would overwrite the {option} file {echo_path(path)}; choose another folder")
+    _check_out_folder(out, force, inputs, [*FIT_FILES.values(), *figures.values()], "fit files")
     trans = _transmission(transmission)
     measurements = [read_measurement(path, MEASUREMENT_OPTIONS[option], what=option) for option, path in given]
     if any(m.kind == "shift_trace" for m in measurements):

@@ -9,17 +9,16 @@ from typing import Optional
 
 import typer
 
-from dctsync._config import echo_path
 from dctsync._text import NOT_APPLICABLE, command
 from dctsync.cli.common import (
     FIGURE_FORMATS,
     BadInput,
+    _check_out_folder,
     _check_output,
     _outputs,
     _print_extrapolated_rows,
     _print_json,
     _reference_as_none,
-    _same_file,
     _save_figure,
     _table,
     _transmission,
@@ -54,14 +53,7 @@ def size(spec: Optional[Path] = typer.Argument(None, metavar="SPEC.toml", help="
     _check_output(plot, "--plot", FIGURE_FORMATS, inputs, created=(out,))  # the figure may go into the new --out folder
     if constant_drag_nm is not None:
         design.check_drag(constant_drag_nm, "--constant-drag-nm")  # the rule of design.size(drag=...)
-    if out is not None:
-        if out.exists() and not out.is_dir():
-            raise BadInput(f"--out = {echo_path(out)}: is a file; give a folder")
-        if out.is_dir() and any(out.iterdir()) and not force:
-            raise BadInput(f"--out = {echo_path(out)}: is not empty; choose a new or empty folder (or --force to overwrite its tables)")
-        for option, path in inputs:
-            if path is not None and out.is_dir() and any(_same_file(out / name, path) for name in SIZING_FILES.values()):
-                raise BadInput(f"--out = {echo_path(out)}: would overwrite the {option} file; choose another folder")
+    _check_out_folder(out, force, inputs, SIZING_FILES.values(), "tables")
     trans = None if transmission is None else _transmission(transmission)
     problem = load_spec(spec, transmission=trans, what="SPEC")
     trans = problem.load_transmission()
