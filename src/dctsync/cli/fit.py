@@ -120,7 +120,7 @@ def _figure_names(given) -> dict:
 def _print_fit(result) -> None:
     table = _table(f"Fitted to {result.n_points} measured values ({result.loss} loss, {result.starts} starts, "
                    f"{result.interval_method} intervals)")
-    for column in ("parameter", "value", "± standard error", "95 % interval", "unit"):
+    for column in ("parameter", "value [unit]", "± standard error [unit]", "95 % interval [unit]", "unit"):
         table.add_column(column, justify="left" if column in ("parameter", "unit") else "right")
     for row in result.table().itertuples():
         table.add_row(row.parameter, f"{row.value:.5g}", f"{row.standard_error:.3g}",

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import io
 import math
-import re
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -310,11 +309,6 @@ def _wrong_unit(header: str, layout, headers) -> str | None:
             return (f"column {header!r} is {given}: dctsync reads the {column.what} as {column.name!r} in "
                     f"{column.unit}; convert the values (dctsync does not guess units)")
     return None
-
-
-def measurement_kind_of(option: str) -> str:
-    """The kind of the command line's ``--clutch-drag``, ``--spin-down``, ``--shift-trace``."""
-    return re.sub(r"^--", "", option).replace("-", "_")
 
 
 __all__ = ["KINDS", "LAYOUTS", "MEASURED", "Measurement", "MeasurementError", "read_measurement"]
