@@ -174,3 +174,15 @@ def test_a_spin_down_gives_back_the_drag_curve_and_the_parameters(reference):
     at = np.interp(speeds[5:-5], np.sort(grid / predictions.RPM), fitted_drag[np.argsort(grid)])
     assert np.allclose(true_model.inertia * deceleration[5:-5], at, rtol=0.02, atol=0.002)
     assert result.nuisance_rows()[0]["value_rpm"] == pytest.approx(2500.0, abs=2.0)
+
+
+@pytest.mark.parametrize("keywords, message", [
+    ({"loss": "l2"}, "loss = 'l2': must be one of huber, soft_l1, cauchy, arctan, linear"),
+    ({"starts": 0}, "starts = 0: must be between 1 and 64"),
+    ({"starts": 2.5}, "starts = 2.5: must be a whole number"),
+    ({"seed": -1}, "seed = -1: must be at least 0"),
+    ({"intervals": "bootstrap"}, "intervals = 'bootstrap': must be profile or wald"),
+])
+def test_the_api_refuses_bad_arguments_naming_them(reference, keywords, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        fit(reference, ["clutches.odd.clearance_mm"], [clutch_curve(reference, torque=np.ones(40))], **keywords)
