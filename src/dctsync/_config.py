@@ -107,20 +107,22 @@ def checked_value(field, value):
     several = isinstance(value, (list, tuple, dict))
     items = value.items() if isinstance(value, dict) else enumerate(value if several else [value])
     for index, item in items:
-        where = f"item {index} = {echo(item)}: " if several else ""
+        def where(index=index, item=item):  # echoed for a refusal only: every item of every fluid table was echoed
+            return f"item {index} = {echo(item)}: " if several else ""
+
         if isinstance(item, str):
             bad = set(item) & (_CONTROL | ({"\n"} if is_name else set()))
             if bad:
-                raise ValueError(f"{where}must not hold control characters{' or line breaks' if is_name else ''} (found {echo(min(bad))})")
+                raise ValueError(f"{where()}must not hold control characters{' or line breaks' if is_name else ''} (found {echo(min(bad))})")
             continue
         if not isinstance(item, (int, float)) or isinstance(item, bool):
             continue
         if isinstance(item, float) and not math.isfinite(item):
             allowed = f" {range_text(extra)}{range_note(extra)}" if "plausible_range" in extra else ""
-            raise ValueError(f"{where}must be a finite number{allowed}")
+            raise ValueError(f"{where()}must be a finite number{allowed}")
         problem = range_problem(item, extra) if "plausible_range" in extra else None
         if problem:
-            raise ValueError(where + problem)
+            raise ValueError(where() + problem)
     return value
 
 
