@@ -165,6 +165,10 @@ def _print_interval(interval: dict) -> None:
                           f"{interval[f'{stem}_low_s'] * 1e3:.3f} to {interval[f'{stem}_high_s'] * 1e3:.3f} ms", highlight=False)
         else:
             console.print(f"{label} over the fit's uncertainty: no draw engaged", highlight=False)
+    others = {name: count for name, count in interval["outcome_counts"].items() if name != "engaged"}
+    if others:
+        console.print("draws that did not engage: " + ", ".join(f"{count} {name}" for name, count in others.items())
+                      + " (their times are left out; docs/engine.md explains each outcome)", highlight=False)
 
 
 #: API keywords of the open clutch's flow options, as ``shift`` names them.

@@ -137,9 +137,11 @@ def engagement_interval(transmission, fit_record: dict, shift: str, temperature_
         metrics = metrics_table(model, area, P[i:i + 1], C[i:i + 1], y[i:i + 1], outcome[i:i + 1])
         for name in names:
             times[name][i] = float(np.asarray(metrics[name])[0])
-    engaged_runs = int(np.sum([hybrid.OUTCOMES[int(code)] == "engaged" for code, ok in zip(outcome, status == 0) if ok]))
+    outcomes = [hybrid.OUTCOMES[int(code)] if ok else "no_free_wheel" for code, ok in zip(outcome, status == batch.FREE_WHEEL_OK)]
+    counts = {name: outcomes.count(name) for name in sorted(set(outcomes))}
     out = {"fit_file": fit_record["path"], "parameters": paths, "samples": samples, "rejected_outside_bounds": rejected,
-           "refused_by_checks": refused, "engaged_runs": engaged_runs, "confidence": 0.95,
+           "refused_by_checks": refused, "engaged_runs": counts.get("engaged", 0), "outcome_counts": counts,
+           "confidence": 0.95,
            "temperature_c": float(temperature_c), "output_speed_rpm": float(output_speed_rpm)}
     for name in names:
         finite = times[name][np.isfinite(times[name])]
