@@ -89,7 +89,7 @@ def _transmission(path: Optional[Path]) -> Transmission:
 
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 #: Options that name a file or folder: an empty value ("") would silently mean the current folder.
-PATH_OPTIONS = ("--out", "--csv", "--plot", "--transmission")
+PATH_OPTIONS = ("--out", "--csv", "--plot", "--transmission", "--clutch-drag", "--spin-down", "--shift-trace", "--fit")
 #: FMI versions dctsync fmu writes (--fmi).
 FMI_VERSIONS = (2, 3)
 
@@ -117,6 +117,20 @@ def _check_output(path: Optional[Path], option: str, suffixes=None, inputs=(), c
     for input_option, input_path in inputs:
         if input_path is not None and _same_file(path, Path(input_path)):
             raise BadInput(f"{option} = {echo_path(path)}: is the {input_option} input file; give another name")
+
+
+def _check_out_folder(out: Optional[Path], force: bool, inputs, names, what: str) -> None:
+    """Refuse an ``--out`` folder before any work: a file, a folder that is not empty without ``--force`` (its
+    ``what`` would be overwritten), or one where a file of ``names`` would replace an input (``(option, path)``)."""
+    if out is None:
+        return
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"--out = {echo_path(out)}: is a file; give a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise BadInput(f"--out = {echo_path(out)}: is not empty; choose a new or empty folder (or --force to overwrite its {what})")
+    for option, path in inputs:
+        if path is not None and out.is_dir() and any(_same_file(out / name, path) for name in names):
+            raise BadInput(f"--out = {echo_path(out)}: would overwrite the {option} file; choose another folder")
 
 
 @contextmanager
