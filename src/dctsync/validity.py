@@ -27,7 +27,7 @@ def _speeds_at_ends(model: ShiftDragModel, element: int, start_speed, sleeve_spe
 
 
 def validity_checks(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
-                    cone_friction=None, kinematics=None) -> dict:
+                    cone_friction=None, kinematics=None, params=None) -> dict:
     """``{reason: bool array}``: whether each run (temperature, start speed [rad/s]) breaks a range.
 
     ``temperature_c`` and ``start_speed`` broadcast; the model's layout (not its fluid columns) is
@@ -36,7 +36,9 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
     too: the material's thermal limits were measured at its own friction; ``cone_friction`` gives
     each run's where a sweep varies it. ``kinematics`` (a
     :class:`dctsync.sweep.batch.GroupKinematics`, one row per run) gives each run's output-speed
-    dependent speeds (``dc``, sleeve and engine speeds) where a sweep group's runs differ in them.
+    dependent speeds (``dc``, sleeve and engine speeds) where a sweep group's runs differ in them;
+    ``params`` (``(runs, elements, columns)``) each run's element table where they differ in its geometry
+    (a study's drag fields: :mod:`dctsync.sweep.drag_fields`).
     """
     temperature = np.atleast_1d(np.asarray(temperature_c, dtype=float))
     start = np.atleast_1d(np.asarray(start_speed, dtype=float))
@@ -49,6 +51,9 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
     engine = model.engine_speed if kinematics is None else kinematics.engine
     dc = None if kinematics is None else kinematics.dc
     checks: dict[str, np.ndarray] = {}
+
+    def entry(e, column):  # the model's entry, or each run's
+        return model.params[e, column] if params is None else params[:, e, column]
 
     def flag(reason, broken):
         checks[reason] = checks.get(reason, np.zeros(temperature.shape, dtype=bool)) | np.asarray(broken, dtype=bool)
@@ -65,15 +70,15 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
     for e, kind in enumerate(model.kind):
         name = model.names[e]
         if kind == CONE_FILM:
-            heated |= nahme(_speeds_at_ends(model, e, start, sleeve, dc), model.params[e, 1]) > film_heating.NAHME_LIMIT
+            heated |= nahme(_speeds_at_ends(model, e, start, sleeve, dc), entry(e, 1)) > film_heating.NAHME_LIMIT
         if kind == CLUTCH:
             slip = _speeds_at_ends(model, e, start, sleeve, dc)
             flag(f"{name}: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the sheared film, "
                  "which the isothermal drag over-predicts (docs/models.md, cold oil)",
-                 nahme(slip, model.params[e, 1]) > film_heating.NAHME_LIMIT)
+                 nahme(slip, entry(e, 1)) > film_heating.NAHME_LIMIT)
             slip_low, slip_high, _ = clutch.VALIDITY["slip_rpm"]
             flag(f"{name}: slip above {slip_high:g} rpm (clutch model's validity)", slip / RPM > slip_high)
-            outer, clearance = model.params[e, 1], model.params[e, 2]
+            outer, clearance = entry(e, 1), entry(e, 2)
             reynolds = density * slip * outer * clearance / viscosity
             re_high = clutch.VALIDITY["gap_reynolds"][1]
             flag(f"{name}: gap Reynolds number above {re_high:g} (clutch model's validity)", reynolds > re_high)
@@ -83,7 +88,7 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
             flag(f"windage: a gear above {speed_high:g} rpm (Diab's tested range)", speed / RPM > speed_high)
         elif kind == ANNULUS:
             slip = _speeds_at_ends(model, e, start, sleeve, dc)
-            r1, r2 = model.params[e, 0], model.params[e, 1]
+            r1, r2 = entry(e, 0), entry(e, 1)
             taylor = slip ** 2 * r1 * (r2 - r1) ** 3 / kinematic ** 2
             ta_high = couette.VALIDITY["taylor_number"][1]
             unstable = ~_rayleigh_stable(model, transmission, start, r1, r2, sleeve, engine)
@@ -132,9 +137,10 @@ def validity_notes(transmission: Transmission, model: ShiftDragModel, start_spee
 
 
 def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
-                 cone_friction=None, kinematics=None) -> np.ndarray:
-    """Whether each run (temperature [°C], start speed [rad/s], cone friction, kinematics) is an extrapolation."""
-    checks = validity_checks(transmission, model, temperature_c, start_speed, cone_friction, kinematics)
+                 cone_friction=None, kinematics=None, params=None) -> np.ndarray:
+    """Whether each run (temperature [°C], start speed [rad/s], cone friction, kinematics, element tables) is an
+    extrapolation."""
+    checks = validity_checks(transmission, model, temperature_c, start_speed, cone_friction, kinematics, params)
     return np.logical_or.reduce(list(checks.values()))
 
 

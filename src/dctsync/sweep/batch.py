@@ -57,7 +57,7 @@ except ImportError:  # pragma: no cover - older reflection: Brent on the whole b
         return free_wheel_root(low, high, kind, dk, dc, params, on_idler, target_cone, scratch)
 from dctsync.shift import shift_parameters
 from dctsync.surrogate import surrogate_bound, surrogate_model
-from dctsync.transmission import Transmission
+from dctsync.transmission import CLUTCH_OF_SHAFT, Transmission
 
 #: Fluid properties a drag element table reads, in the order of :func:`fluid_properties` columns; the last two
 #: are the open flow of each pack's cooling strategy at the temperature [m^3/s] (a ``viscous`` or ``table`` law
@@ -145,9 +145,11 @@ def element_parameters(transmission: Transmission, model: ShiftDragModel, temper
                                           float(t)).params for t in temperature])
     properties = fluid_properties(transmission, temperature)
     params = np.repeat(model.params[None, :, :], temperature.size, axis=0)
+    # the probe cannot tell the two packs' flows apart where they are equal: a flow column is the open pack's
+    open_pack = FLUID_PROPERTIES.index(f"{CLUTCH_OF_SHAFT[transmission.gear(model.target_gear).input_shaft]}_open_flow")
     for e, pairs in enumerate(maps):
         for column, k in pairs:
-            params[:, e, column] = properties[:, k]
+            params[:, e, column] = properties[:, open_pack if FLUID_PROPERTIES[k].endswith("_open_flow") else k]
     return params
 
 
@@ -229,27 +231,41 @@ def group_kinematics(transmission: Transmission, model: ShiftDragModel, output_s
 
 
 
-def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_c, kinematics: GroupKinematics):
-    """``(n, rows, TABLE_COLUMNS)`` drag tables at each sample's temperature and output speed.
+def group_parameters(transmission: Transmission, model: ShiftDragModel, temperature_c, kinematics: GroupKinematics):
+    """``(n, elements, columns)`` element tables at each sample's temperature and output speed.
 
-    Row ``i`` is the table of ``build_drag_model(transmission, target, engaged, output_speed[i],
-    temperature_c[i])`` (padded with zero rows, which the kernels skip): the fluid columns from
-    :func:`element_parameters`, the engine-speed columns and ``dc`` from ``kinematics``. A layout
-    whose speed dependence the probe does not recognise is rebuilt per sample (slow, but right).
+    Row ``i`` is the ``params`` of ``build_drag_model(transmission, target, engaged, output_speed[i],
+    temperature_c[i])``: the fluid columns from :func:`element_parameters`, the engine-speed columns
+    from ``kinematics``. A layout whose speed dependence the probe does not recognise is rebuilt per
+    sample (slow, but right).
     """
     temperature = np.atleast_1d(np.asarray(temperature_c, dtype=float))
     if any(int(kind) not in _ENGINE_COLUMNS for kind in model.kind):
         _probe_speed_columns(transmission, model)
     columns = [_ENGINE_COLUMNS.get(int(kind)) for kind in model.kind]
     if any(c is None for c in columns):
-        params = np.stack([build_drag_model(transmission, model.target_gear, model.engaged_gear, float(v),
-                                            float(t)).params for v, t in zip(kinematics.output_speed, temperature)])
-    else:
-        params = element_parameters(transmission, model, temperature)
-        for e, found in enumerate(columns):
-            for column in found:
-                params[:, e, column] = kinematics.engine
-    return fold_drag_tables(model.kind, model.dk, kinematics.dc, params, model.on_idler, model.target_cone)
+        return np.stack([build_drag_model(transmission, model.target_gear, model.engaged_gear, float(v),
+                                          float(t)).params for v, t in zip(kinematics.output_speed, temperature)])
+    params = element_parameters(transmission, model, temperature)
+    for e, found in enumerate(columns):
+        for column in found:
+            params[:, e, column] = kinematics.engine
+    return params
+
+
+def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_c, kinematics: GroupKinematics,
+                 params=None):
+    """``(n, rows, TABLE_COLUMNS)`` drag tables at each sample's temperature and output speed.
+
+    Row ``i`` is the table of ``build_drag_model(transmission, target, engaged, output_speed[i],
+    temperature_c[i])`` (padded with zero rows, which the kernels skip), folded from
+    :func:`group_parameters` and ``dc`` from ``kinematics``; ``params`` gives the element tables instead
+    (a study's drag fields written in: :mod:`dctsync.sweep.drag_fields`).
+    """
+    if params is None:
+        params = group_parameters(transmission, model, temperature_c, kinematics)
+    return fold_drag_tables(model.kind, model.dk, kinematics.dc, np.ascontiguousarray(params), model.on_idler,
+                            model.target_cone)
 
 
 #: Synchroniser fields that set only the engine's ``P`` (not the drag table, not a cross-field check of
@@ -402,14 +418,15 @@ class DragCases:
     high: np.ndarray  # (cases,) [rad/s]
 
 
-def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
+def drag_cases(tables, dc, locked, low, high, inputs=None, more_inputs=()) -> DragCases:
     """The drag cases of a group's rows (drag table, element offsets, free-wheel start and bracket).
 
     ``inputs`` is ``(temperature, output speed)`` of each row, from which its drag inputs are
     computed elementwise (:func:`group_tables`, :func:`group_kinematics`), so that rows with equal
     inputs hold the same bits and form one case; without it every row is its own case. The rows of a
     case have the same free-wheeling speed and, in a grid study, share a drag surrogate
-    (:func:`simulate_cases`); their engine parameters ``P`` may differ.
+    (:func:`simulate_cases`); their engine parameters ``P`` may differ. ``more_inputs`` are further
+    per-row values the tables were computed from (a study's drag fields): rows of one case agree in them too.
     """
     n = tables.shape[0]
     columns = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,))) for v in (locked, low, high)]
@@ -417,7 +434,11 @@ def drag_cases(tables, dc, locked, low, high, inputs=None) -> DragCases:
     dc_all = np.broadcast_to(dc, (n, dc.shape[-1]))
     if inputs is not None:  # one complex number per row: a 1-D sort, equal exactly when both parts are
         temperature, speed = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in inputs)
-        _, first, which = np.unique(temperature + 1j * speed, return_index=True, return_inverse=True)
+        if len(more_inputs):
+            keys = np.column_stack([temperature, speed, *(np.broadcast_to(v, (n,)) for v in more_inputs)])
+            _, first, which = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        else:
+            _, first, which = np.unique(temperature + 1j * speed, return_index=True, return_inverse=True)
     if inputs is None or first.size == n:
         every = np.arange(n, dtype=np.int64)
         # dc copied: for one row the broadcast is contiguous already, and read-only, which numba compiles as a type
@@ -514,7 +535,7 @@ class GroupRun:
 
 def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndarray, temperature_c, rtol: float,
                    kinematics: GroupKinematics | None = None, surrogate: bool = False,
-                   min_case_runs: int = 1) -> GroupRun:
+                   min_case_runs: int = 1, params=None, more_inputs=()) -> GroupRun:
     """Run one group (as :func:`simulate_group`); with ``surrogate``, on the drag surrogate of each case
     that holds at least ``min_case_runs`` of the group's rows (fewer: the exact drag).
 
@@ -525,7 +546,10 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
     ``simulate_shift(..., record=False, surrogate=True)`` runs them. Whether a study's cases repeat
     enough for that to pay is the caller's decision (:func:`dctsync.sweep.runner.uses_drag_surrogate`).
     A case whose terms the surrogate does not cover (it raises ``ValueError``) runs on the exact
-    drag; its bound is NaN like every exact run's.
+    drag; its bound is NaN like every exact run's. With ``kinematics``, ``params``
+    (:func:`group_parameters` with a study's drag fields written in) gives each row's element table and
+    ``more_inputs`` the per-row values it was computed from besides the temperature and the speed
+    (:func:`drag_cases`).
     """
     n = P.shape[0]
     temperature = np.broadcast_to(np.asarray(temperature_c, dtype=float), (n,))
@@ -534,11 +558,11 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
         tables = drag_tables(transmission, model, temperature_c)
         dc, locked, speeds, engines = model.dc, float(model.locked_speed), model.sleeve_speed, model.engine_speed
     else:
-        tables = group_tables(transmission, model, temperature_c, kinematics)
+        tables = group_tables(transmission, model, temperature_c, kinematics, params)
         dc, locked, low, high = kinematics.dc, kinematics.locked, kinematics.low, kinematics.high
         speeds, engines = kinematics.sleeve, kinematics.engine
     speeds, engines = (np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in (speeds, engines))
-    cases = drag_cases(tables, dc, locked, low, high, (temperature, speeds))
+    cases = drag_cases(tables, dc, locked, low, high, (temperature, speeds), more_inputs)
     free_wheels = _free_wheels(cases.tables, model.kind, model.dk, cases.dc, model.on_idler, model.target_cone,
                                cases.locked, cases.low, cases.high)
     engine_tables, bounds = {}, {}

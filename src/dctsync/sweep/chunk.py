@@ -23,7 +23,7 @@ from dctsync.reflection import (
 )
 from dctsync.shift import metrics_table
 from dctsync.surrogate import BREAK_EVEN_USES, should_use_surrogate
-from dctsync.sweep import batch
+from dctsync.sweep import batch, drag_fields
 from dctsync.sweep.study import OPERATING_POINTS, SCALAR_FACTORS, Study
 from dctsync.thermal import thermal_metrics
 from dctsync.transmission import Transmission, TransmissionError
@@ -207,8 +207,10 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     Samples are grouped by (transmission, shift); each group is one call of the batch kernel, its
     samples at their own output speeds and temperatures (:func:`dctsync.sweep.batch.group_kinematics`).
     Transmission fields that only set the engine's parameters (the friction coefficients, the
-    dog-tooth window...: :func:`dctsync.sweep.batch.fast_field`) vary per sample inside a group;
-    any other field builds a transmission per distinct value (slower).
+    dog-tooth window...: :func:`dctsync.sweep.batch.fast_field`) or only entries of the drag table (the
+    clutches' clearance, radii and open flow, the bearings' load, the cone films' gap:
+    :func:`dctsync.sweep.drag_fields.drag_field`) vary per sample inside a group; any other field
+    builds a transmission per distinct value (slower).
     """
     study, base = job.study, job.transmission
     if study._transmission is None:  # unpickled on a remote worker without the study's files
@@ -220,7 +222,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     shifts = study.shift_list()
     fields = study.transmission_fields
     fast = {path: batch.fast_field(path) for path in fields if batch.fast_field(path) is not None}
-    slow = [path for path in fields if path not in fast]
+    drag = [path for path in fields if path not in fast and drag_fields.drag_field(path) is not None]
+    slow = [path for path in fields if path not in fast and path not in drag]
     metrics = [m for m in study.kept_metrics() if m in columns_of(study) and m not in _operating_columns(study)]
     requested_force = samples["sleeve_force_n"]
     samples["sleeve_force_n"] = requested_force.copy()
@@ -256,6 +259,14 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
             else:
                 variant_key[i] = key
 
+    if drag:  # checked on each row's variant, as with_values of all the fields would
+        by_variant: dict[tuple, list[int]] = {}
+        for i in np.flatnonzero(messages == ""):
+            by_variant.setdefault(variant_key[i], []).append(i)
+        for key, members in by_variant.items():
+            rows = np.asarray(members, dtype=np.int64)
+            messages[rows] = drag_fields.row_problems(variants[key], {path: samples[path] for path in drag}, rows)
+
     _operating_points(study, samples, messages, variants, variant_key, shifts)
     groups: dict[tuple, list[int]] = {}
     for i in np.flatnonzero(messages == ""):
@@ -279,13 +290,16 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         kinematics = batch.group_kinematics(transmission, model, sleeve_speed)
         P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides,
                                    temperatures)
+        values = {path: samples[path][rows] for path in drag}
+        params = _drag_field_parameters(transmission, model, kinematics, temperatures, values) if drag else None
         group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate,
-                                     min_case_runs)
+                                     min_case_runs, params, tuple(values.values()))
         status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
         bound[rows] = group.drag_surrogate_bound_nm
         ran = status == batch.FREE_WHEEL_OK
         for j in np.flatnonzero(~ran):
-            messages[rows[j]] = _free_wheel_message(transmission, target, engaged, float(sleeve_speed[j]),
+            row_transmission = transmission.with_values({path: float(v[j]) for path, v in values.items()}) if drag else transmission
+            messages[rows[j]] = _free_wheel_message(row_transmission, target, engaged, float(sleeve_speed[j]),
                                                     float(temperatures[j]))
         if not ran.any():
             continue
@@ -307,7 +321,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         friction = overrides.get(("synchroniser", "cone_friction"))
         extrapolated_runs[good] = extrapolated(transmission, model, temperatures[ran], initial[ran],
                                                cone_friction=None if friction is None else friction[ran],
-                                               kinematics=kinematics.take(ran))
+                                               kinematics=kinematics.take(ran),
+                                               params=None if params is None else params[ran])
         apex[good] = flags["apex_crossings"]
 
     table = {"sample": samples["sample"], "shift": np.asarray(shifts, dtype=object)[samples["shift"]]}
@@ -323,6 +338,20 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     for name in ("shift", "outcome", "reason", "error", "thermal_limit"):
         frame[name] = frame[name].astype(str)
     return frame[columns_of(study)]
+
+
+def _drag_field_parameters(transmission, model, kinematics, temperatures, values) -> np.ndarray:
+    """``(n, elements, columns)`` element tables of a group's rows with each row's drag-field ``values``
+    written in (:mod:`dctsync.sweep.drag_fields`); where the map is not verified exact for this layout,
+    each row's from ``build_drag_model`` on its own transmission (slow, but right)."""
+    params = batch.group_parameters(transmission, model, temperatures, kinematics)
+    drag_fields.apply(params, drag_fields.element_overrides(transmission, model, temperatures, values))
+    if drag_fields.verified(transmission, model, values, 0, float(kinematics.output_speed[0]), float(temperatures[0]),
+                            params[0]):
+        return params
+    return np.stack([build_drag_model(transmission.with_values({path: float(v[i]) for path, v in values.items()}),
+                                      model.target_gear, model.engaged_gear, float(kinematics.output_speed[i]),
+                                      float(temperatures[i])).params for i in range(params.shape[0])])
 
 
 _WARM = False
