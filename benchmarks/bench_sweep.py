@@ -10,6 +10,7 @@ output speed x 200 force and alignment samples) with ``drag_surrogate = "off"`` 
     python benchmarks/bench_sweep.py                 # 4,000 runs per sweep
     python benchmarks/bench_sweep.py --runs 1000000  # the 10^6-run memory check
     python benchmarks/bench_sweep.py --grid-only      # a grid study with and without the drag surrogate
+    python benchmarks/bench_sweep.py --slow-field     # a drawn clutch clearance: per-sample tables vs a transmission each
 
 The study is the bundled example (every adjacent shift, -20...60 °C, scattered force, cone
 friction and alignment) resized to ``--runs``; ``--warm`` restricts it to 20...60 °C, where no
@@ -138,6 +139,35 @@ def grid_figure(rounds: int) -> None:
           f"{auto['outcome'].tolist() == off['outcome'].tolist()}; worst metric difference {worst:.1e} relative, of max(|x|, 1e-2))")
 
 
+def slow_field_study(samples=200, chunk_size=400):
+    """Shifts 4-3 and 3-4; temperature 0-60 °C, force 300-500 N and both clutches' clearance 0.1-0.3 mm drawn."""
+    from dctsync.sweep import Study
+
+    return Study.from_dict({"shifts": ["4-3", "3-4"], "chunk_size": chunk_size,
+                            "design": {"samples": samples, "seed": 1},
+                            "factors": {"temperature_c": {"low": 0.0, "high": 60.0},
+                                        "sleeve_force_n": {"low": 300.0, "high": 500.0},
+                                        "clutches.*.clearance_mm": {"low": 0.1, "high": 0.3}}})
+
+
+def slow_field_figure(rounds: int) -> None:
+    """CPU per run of :func:`slow_field_study` with the clearance written into each sample's drag table
+    (dctsync.sweep.drag_fields) and with a transmission built per sample (as before), and whether the tables agree."""
+    from unittest import mock
+
+    from dctsync.sweep import drag_fields
+
+    study = slow_field_study()
+    fast, fast_table = grid_cpu_per_run(study, rounds)
+    with mock.patch.object(drag_fields, "drag_field", lambda path: None):  # every field rebuilds the transmission
+        slow, slow_table = grid_cpu_per_run(study, rounds)
+    print(f"slow-field study ({study.n_runs:,} runs: 4-3 and 3-4, 0-60 °C, 300-500 N, clutches.*.clearance_mm "
+          f"0.1-0.3 mm, chunk_size {study.chunk_size}), CPU per run in this process, best of {rounds}:")
+    print(f"  a transmission per sample:        {slow * 1e6:7.1f} µs")
+    print(f"  the clearance in each drag table: {fast * 1e6:7.1f} µs  ({slow / fast:.1f}x; tables identical: "
+          f"{fast_table.equals(slow_table)})")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=4000, help="runs per sweep (default 4000)")
@@ -147,12 +177,17 @@ def main(argv=None):
     parser.add_argument("--workers", type=int, nargs="*", default=[1, 2])
     parser.add_argument("--grid-only", action="store_true",
                         help="only the grid study's CPU per run with and without the drag surrogate")
+    parser.add_argument("--slow-field", action="store_true",
+                        help="only the CPU per run of a study drawing a clutch clearance, with and without per-sample tables")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of the grid figure (the best is kept)")
     args = parser.parse_args(argv)
 
     from dctsync.sweep import load_results, run, runner
 
     runner.warm()
+    if args.slow_field:
+        slow_field_figure(args.rounds)
+        return
     grid_figure(args.rounds)
     if args.grid_only:
         return

@@ -80,14 +80,16 @@ def test_metric_names_are_those_of_simulate_shift():
 def test_batch_metrics_equal_simulate_shift():
     # Every metric of the chunk path against simulate_shift(record=False) for the same sample,
     # including timeouts (cold oil), a field varied per sample inside the kernel's group (cone
-    # friction) and one that rebuilds the transmission (the cone film gap, read by the drag model).
+    # friction), one written into each sample's drag table (the cone film gap: dctsync.sweep.drag_fields)
+    # and one that rebuilds the transmission (the concentric shafts' length).
     study = Study.from_dict({"shifts": ["4-3", "3-2", "2-1"], "metrics": ["all"], "chunk_size": 100,
                              "design": {"grid": False, "samples": 5, "seed": 2},
                              "factors": {"temperature_c": {"values": [-10.0, 20.0, 55.0]},
                                          "dog_alignment": {"distribution": "uniform01"},
                                          "sleeve_force_n": {"low": 300.0, "high": 500.0},
                                          "gears.*.synchroniser.cone_friction": {"low": 0.08, "high": 0.12},
-                                         "gears.*.synchroniser.cone_film_gap_mm": {"values": [0.2, 0.24]}}})
+                                         "gears.*.synchroniser.cone_film_gap_mm": {"values": [0.2, 0.24]},
+                                         "concentric_shafts.length_mm": {"values": [120.0, 150.0]}}})
     transmission = study.load_transmission()
     frame = runner.compute_chunk(runner.Job(study, transmission), 0)
     assert set(frame["outcome"]) >= {"engaged", "timeout"}

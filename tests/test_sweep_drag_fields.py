@@ -171,3 +171,36 @@ def test_the_fluid_columns_take_the_open_packs_flow_when_the_packs_differ():
         params = batch.element_parameters(variant, model, [-5.0, 40.0, 70.0])
         for row, temperature in zip(params, (-5.0, 40.0, 70.0)):
             assert np.array_equal(row, build_drag_model(variant, target, engaged, 200.0, temperature).params)
+
+
+def test_a_grid_of_drag_field_values_shares_surrogates_as_a_transmission_per_value_does(monkeypatch):
+    # each (temperature, clearance) cell is one drag case: its surrogate is built on that cell's table
+    study = Study.from_dict({
+        "shifts": ["4-3"], "chunk_size": 48,
+        "design": {"grid": True, "samples": 12, "seed": 4, "drag_surrogate": "on"},
+        "factors": {"temperature_c": {"values": [20.0, 50.0]},
+                    "output_speed_rpm": {"values": [1500.0]},
+                    "clutches.*.clearance_mm": {"values": [0.1, 0.3]},
+                    "sleeve_force_n": {"low": 300.0, "high": 500.0}}})
+    # a steady film (a film that fills and drains in time is never a surrogate's)
+    steady = study.load_transmission().with_values({"clutches.*.film": "steady"})
+    job = runner.Job(study, steady)
+    fast = runner.compute_chunk(job, 0)
+    slow = _slow_chunk(monkeypatch, job)
+    assert fast["drag_surrogate_bound_nm"].notna().all()
+    assert fast.groupby(["temperature_c", "clutches.*.clearance_mm"])["drag_surrogate_bound_nm"].nunique().eq(1).all()
+    assert fast["drag_surrogate_bound_nm"].nunique() == 4
+    pd.testing.assert_frame_equal(fast, slow, check_exact=True)
+
+
+def test_a_map_that_misses_the_exact_table_falls_back_to_a_transmission_per_sample(monkeypatch):
+    study = Study.from_dict({"shifts": ["3-4"], "chunk_size": 8, "design": {"grid": False, "samples": 8, "seed": 6},
+                             "factors": {"clutches.*.clearance_mm": {"low": 0.1, "high": 0.3}}})
+    job = runner.Job(study, study.load_transmission())
+    slow = _slow_chunk(monkeypatch, job)
+    with monkeypatch.context() as patch:
+        patch.setattr(drag_fields, "element_overrides", lambda *args: [])  # a map that writes nothing
+        patch.setattr(drag_fields, "_VERIFIED", {})
+        fallback = runner.compute_chunk(job, 0)
+        assert list(drag_fields._VERIFIED.values())[0][1] is False
+    pd.testing.assert_frame_equal(fallback, slow, check_exact=True)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dctsync._config import checked_value
+from dctsync.clutch_sections import MAX_CLEARANCE_PER_BAND_WIDTH
 from dctsync.reflection import BEARING, CLUTCH, CONE_FILM, build_drag_model
 from dctsync.transmission import CLUTCH_OF_SHAFT, Transmission, TransmissionError
 
@@ -90,22 +91,33 @@ def row_problems(transmission: Transmission, values: dict[str, np.ndarray], rows
     """
     messages = np.full(rows.size, "", dtype=object)
     fields = {path: drag_field(path) for path in values}
-    clutch_sides = sorted({side for path, f in fields.items() if f.section in ("clutch", "cooling")
-                           for side in _items(f, transmission)})
+    clutch_sides = sorted({side for path, f in fields.items() if f.section == "clutch" for side in _items(f, transmission)})
     infos = {path: type(_section(transmission, f, _items(f, transmission)[0])).model_fields[f.name]
              for path, f in fields.items() if _items(f, transmission)}
     columns = {path: values[path][rows].tolist() for path in values}
+    # a pack whose drawn fields are only its clearance: its cross-checks reduce to the clearance's limit
+    # (geometry_problems: the band, the grooves and the cooling table are the transmission's, which passed)
+    clearance_only = {side for side in clutch_sides if all(f.name == "clearance_mm" for f in fields.values()
+                                                           if f.section == "clutch" and side in _items(f, transmission))}
+    over_limit = np.zeros(rows.size, dtype=bool)
+    for side in clearance_only:
+        clutch = transmission.clutches[side]
+        path = [path for path, f in fields.items() if f.section == "clutch" and side in _items(f, transmission)][-1]
+        limit = MAX_CLEARANCE_PER_BAND_WIDTH * (clutch.outer_radius_mm - clutch.inner_radius_mm)
+        over_limit |= ~(np.asarray(values[path][rows], dtype=float) <= limit)  # NaN: refused too
+    copied = [side for side in clutch_sides if side not in clearance_only]
     for j in range(rows.size):
-        refused = False
+        refused = bool(over_limit[j])
         for path, info in infos.items():
+            if refused:
+                break
             try:
                 checked_value(info, columns[path][j])
             except ValueError:
                 refused = True
-                break
-        if not refused and clutch_sides:
+        if not refused and copied:
             refused = any(_clutch_copy(transmission, side, fields, columns, j).geometry_problems(f"clutches.{side}")
-                          for side in clutch_sides)
+                          for side in copied)
         if refused:
             try:
                 transmission.with_values({path: columns[path][j] for path in values})
@@ -188,8 +200,10 @@ def apply(params: np.ndarray, overrides: list) -> np.ndarray:
     return params
 
 
-#: ``{(id of transmission, target, engaged, paths): bool}``: whether :func:`verified` found the map exact.
-_VERIFIED: dict[tuple, bool] = {}
+#: ``{(id of transmission, target, engaged, paths): (transmission, exact)}``: what :func:`verified` found (the
+#: transmission kept so that its id is not another's; at most :data:`_MAX_VERIFIED` entries).
+_VERIFIED: dict[tuple, tuple] = {}
+_MAX_VERIFIED = 256
 
 
 def verified(transmission: Transmission, model, values: dict[str, np.ndarray], row: int, output_speed: float,
@@ -198,11 +212,13 @@ def verified(transmission: Transmission, model, values: dict[str, np.ndarray], r
     ``transmission.with_values`` of that sample's values, bit for bit; checked once per transmission,
     shift and set of paths in a process (a layout the map does not know gives False: the slow path)."""
     key = (id(transmission), model.target_gear, model.engaged_gear, tuple(values))
-    if key not in _VERIFIED:
+    known = _VERIFIED.get(key)
+    if known is None or known[0] is not transmission:
         variant = transmission.with_values({path: float(v[row]) for path, v in values.items()})
         exact = build_drag_model(variant, model.target_gear, model.engaged_gear, float(output_speed), float(temperature_c))
         same = (exact.params.shape == params_row.shape and np.array_equal(exact.params, params_row)
                 and np.array_equal(exact.kind, model.kind) and exact.names == model.names)
-        _VERIFIED[key] = bool(same)
-    return _VERIFIED[key]
-
+        if len(_VERIFIED) >= _MAX_VERIFIED:
+            _VERIFIED.clear()
+        known = _VERIFIED[key] = (transmission, bool(same))
+    return known[1]
