@@ -26,6 +26,7 @@ FIELDS = {
     "clutches.even.inner_radius_mm": [55.0, 61.3],
     "clutches.*.outer_radius_mm": [85.0, 99.7],
     "clutches.*.contact_angle_deg": [0.0, 33.3, 80.0],
+    "clutches.odd.n_interfaces": [1.0, 7.0, 40.0],
     "clutches.*.cooling.open_flow_l_min": [0.0, 0.37, 4.2],
     "clutches.even.cooling.open_flow_l_min": [1.1],
     "bearings.*.load_n": [0.0, 123.4, 5e3],
@@ -107,7 +108,8 @@ def test_a_refused_value_gets_the_message_of_with_values():
     transmission = reference_transmission()
     values = {"clutches.*.clearance_mm": np.array([0.15, 0.001, 1.5, 0.3, np.nan, 0.2]),
               "clutches.even.inner_radius_mm": np.array([60.0, 60.0, 60.0, 79.0, 60.0, 90.0]),
-              "bearings.*.load_n": np.array([1.0, 1.0, 1.0, 1.0, 1.0, -3.0])}
+              "bearings.*.load_n": np.array([1.0, 1.0, 1.0, 1.0, 1.0, -3.0]),
+              "clutches.odd.n_interfaces": np.array([8.0, 8.0, 8.0, 8.0, 8.0, 8.5])}
     rows = np.arange(6)
     messages = drag_fields.row_problems(transmission, values, rows)
     for i in rows:
@@ -146,9 +148,12 @@ def test_a_chunk_drawing_drag_fields_equals_a_transmission_per_sample(monkeypatc
         "design": {"grid": False, "samples": 30, "seed": 3},
         "factors": {"temperature_c": {"values": [-5.0, 40.0]},  # repeated: cases told apart by the fields only
                     "sleeve_force_n": {"low": 300.0, "high": 500.0},
-                    "clutches.*.clearance_mm": {"distribution": "normal", "mean": 0.2, "std": 0.08},
+                    "clutches.*.clearance_mm": {"distribution": "normal", "mean": 0.15, "std": 0.1},
                     "clutches.odd.cooling.open_flow_l_min": {"low": 0.0, "high": 3.0},
                     "bearings.*.load_n": {"low": 0.0, "high": 400.0},
+                    "clutches.even.n_interfaces": {"low": 6, "high": 12},
+                    "clutches.odd.outer_radius_mm": {"low": 95.0, "high": 101.0},
+                    "clutches.*.contact_angle_deg": {"low": 10.0, "high": 40.0},
                     "gears.*.synchroniser.cone_film_gap_mm": {"low": 0.1, "high": 0.3},
                     "gears.*.synchroniser.cone_friction": {"low": 0.08, "high": 0.12},
                     "concentric_shafts.length_mm": {"values": [120.0, 150.0]}}})  # a slow field beside them

@@ -1,7 +1,7 @@
 """Transmission fields that set drag-table entries, varied per sample without a transmission per sample.
 
-A study factor on one of these fields (:func:`drag_field`: the open clutches' clearance, radii, contact
-angle and open flow, the bearings' load and pitch diameter, the cone films' gap) changes only some
+A study factor on one of these fields (:func:`drag_field`: the open clutches' clearance, radii, number of
+interfaces, contact angle and open flow, the bearings' load and pitch diameter, the cone films' gap) changes only some
 ``params`` entries of the drag elements :func:`dctsync.reflection.build_drag_model` builds: nothing of
 the layout, the kinematics, the engine's ``P``, the cone area or the thermal limits. :func:`element_overrides`
 writes those entries for every sample of a group with the expressions of
@@ -27,7 +27,7 @@ from dctsync.transmission import CLUTCH_OF_SHAFT, Transmission, TransmissionErro
 
 #: Open-clutch fields and the ``params`` column each sets in the pack's CLUTCH row (the groove factors,
 #: columns 12-14, follow from the clearance and the radii).
-_CLUTCH_COLUMNS = {"inner_radius_mm": 0, "outer_radius_mm": 1, "clearance_mm": 2, "contact_angle_deg": 8}
+_CLUTCH_COLUMNS = {"inner_radius_mm": 0, "outer_radius_mm": 1, "clearance_mm": 2, "n_interfaces": 3, "contact_angle_deg": 8}
 _GROOVE_COLUMNS = (12, 13, 14)
 _OPEN_FLOW_COLUMN = 4
 #: Bearing fields and their column in the bearing's BEARING row.
@@ -111,8 +111,14 @@ def row_problems(transmission: Transmission, values: dict[str, np.ndarray], rows
         for path, info in infos.items():
             if refused:
                 break
+            value = columns[path][j]
+            if info.annotation is int:  # a count: a whole number (with_values makes it an int), else refused
+                if not float(value).is_integer():
+                    refused = True
+                    break
+                value = int(value)
             try:
-                checked_value(info, columns[path][j])
+                checked_value(info, value)
             except ValueError:
                 refused = True
         if not refused and copied:
@@ -155,9 +161,11 @@ def element_overrides(transmission: Transmission, model, temperature_c, values: 
         clutch = transmission.clutches[side]
         for name, v in clutch_values.items():
             column = _CLUTCH_COLUMNS[name]
-            # math.radians per value, as build_drag_model converts the angle
-            overrides.append((e, column, np.array([math.radians(a) for a in v.tolist()]) if name == "contact_angle_deg"
-                              else v / 1000))
+            if name == "contact_angle_deg":  # math.radians per value, as build_drag_model converts the angle
+                v = np.array([math.radians(a) for a in v.tolist()])
+            elif name != "n_interfaces":  # a count goes in as it is
+                v = v / 1000
+            overrides.append((e, column, v))
         geometry = [clutch_values.get(name, np.full(n, float(getattr(clutch, name))))
                     for name in ("clearance_mm", "inner_radius_mm", "outer_radius_mm")]
         if clutch.grooves.pattern == "none":  # smooth plates: the factors do not depend on the geometry
