@@ -49,6 +49,13 @@ def _group(transmission, shift, temperatures, speeds_rpm, values):
     return model, kinematics, params
 
 
+def _clearance_group(shift, temperature, speed_rpm, chosen):
+    """A group of rows at one temperature and output speed, one drawn clearance each."""
+    n = len(chosen)
+    return _group(reference_transmission(), shift, np.full(n, temperature), np.full(n, speed_rpm),
+                  {"clutches.*.clearance_mm": np.asarray(chosen)})
+
+
 @pytest.mark.parametrize("path", list(FIELDS))
 def test_every_drag_field_equals_build_drag_model_row_by_row(path):
     transmission = reference_transmission()
@@ -88,11 +95,8 @@ def test_every_drag_field_equals_build_drag_model_row_by_row(path):
 def test_the_validity_flags_follow_each_rows_clearance():
     # a wide gap breaks the gap Reynolds limit at 90 °C and 2000 rpm where a narrow one does not: every reason's
     # flag must come from each row's clearance, not the group's first
-    transmission = reference_transmission()
-    chosen = np.array([0.1, 0.9, 0.1, 0.9])
-    temperatures = np.full(4, 90.0)
-    model, kinematics, params = _group(transmission, "4-3", temperatures, np.full(4, 2000.0),
-                                       {"clutches.*.clearance_mm": chosen})
+    transmission, chosen, temperatures = reference_transmission(), [0.1, 0.9, 0.1, 0.9], np.full(4, 90.0)
+    model, kinematics, params = _clearance_group("4-3", 90.0, 2000.0, chosen)
     checks = validity_checks(transmission, model, temperatures, np.zeros(4), kinematics=kinematics, params=params)
     reynolds = next(reason for reason in checks if "gap Reynolds" in reason)
     assert list(checks[reynolds]) == [False, True, False, True]
@@ -124,11 +128,8 @@ def test_a_refused_value_gets_the_message_of_with_values():
 
 def test_rows_alike_but_for_a_drag_field_are_different_drag_cases():
     # one temperature and speed for all: only the clearance tells the rows' drag apart
-    transmission = reference_transmission()
-    chosen = np.array([0.1, 0.3, 0.1, 0.3])
-    temperatures = np.full(4, 40.0)
-    model, kinematics, params = _group(transmission, "4-3", temperatures, np.full(4, 2000.0),
-                                       {"clutches.*.clearance_mm": chosen})
+    transmission, chosen, temperatures = reference_transmission(), np.array([0.1, 0.3, 0.1, 0.3]), np.full(4, 40.0)
+    model, kinematics, params = _clearance_group("4-3", 40.0, 2000.0, chosen)
     tables = batch.group_tables(transmission, model, temperatures, kinematics, params)
     cases = batch.drag_cases(tables, kinematics.dc, kinematics.locked, kinematics.low, kinematics.high,
                              (temperatures, kinematics.sleeve), (chosen,))
@@ -207,5 +208,5 @@ def test_a_map_that_misses_the_exact_table_falls_back_to_a_transmission_per_samp
         patch.setattr(drag_fields, "element_overrides", lambda *args: [])  # a map that writes nothing
         patch.setattr(drag_fields, "_VERIFIED", {})
         fallback = runner.compute_chunk(job, 0)
-        assert list(drag_fields._VERIFIED.values())[0][1] is False
+        assert next(iter(drag_fields._VERIFIED.values()))[1] is False
     pd.testing.assert_frame_equal(fallback, slow, check_exact=True)
