@@ -31,7 +31,7 @@ import re
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Literal, get_args, get_origin
 
 import numpy as np
 import tomli_w
@@ -181,6 +181,14 @@ class Transmission(_Section):
         """``(low, high)`` of a numeric field by file path (``"gears.*.synchroniser.cone_friction"``), else None."""
         extra = cls._range_of(path)
         return tuple(extra["plausible_range"]) if extra else None
+
+    @classmethod
+    def choices(cls, path: str) -> tuple[str, ...] | None:
+        """The names a field by file path may take (``"gears.*.synchroniser.cone_material"``), None unless it takes a name."""
+        field = cls._field_of(path)
+        if field is None or get_origin(field.annotation) is not Literal:
+            return None
+        return tuple(str(choice) for choice in get_args(field.annotation))
 
     @classmethod
     def is_count(cls, path: str) -> bool:

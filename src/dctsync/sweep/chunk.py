@@ -195,6 +195,11 @@ def _fast_field_message(path: str, section: str, name: str, value: float) -> str
     return ""
 
 
+def _field_value(value):
+    """A sample's value of a slow field as the transmission takes it: a float, or a name (a categorical factor)."""
+    return value if isinstance(value, str) else float(value)
+
+
 def _names(mapping: dict, codes: np.ndarray) -> np.ndarray:
     """``mapping[code]`` for each code (an object array), looked up once per distinct code."""
     distinct, inverse = np.unique(codes, return_inverse=True)
@@ -245,7 +250,7 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     variant_key = [()] * n
     if slow:
         for i in np.flatnonzero(messages == ""):
-            key = tuple(float(samples[f][i]) for f in slow)
+            key = tuple(_field_value(samples[f][i]) for f in slow)
             if key not in variants:
                 try:
                     variants[key] = base.with_values(dict(zip(slow, key)))
@@ -320,7 +325,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     table.update(out)
     table["drag_surrogate_bound_nm"] = bound
     frame = pd.DataFrame(table)
-    for name in ("shift", "outcome", "reason", "error", "thermal_limit"):
+    categorical = [name for name in fields if study.factors[name].categorical]
+    for name in ("shift", "outcome", "reason", "error", "thermal_limit", *categorical):
         frame[name] = frame[name].astype(str)
     return frame[columns_of(study)]
 

@@ -55,6 +55,8 @@ from dctsync.sweep.statistics import (  # noqa: F401  (re-exported: the statisti
     failed,
     failure_modes,
     mode_by_factor,
+    NAMED_FACTORS_NOTE,
+    named_factor_table,
     outcome_table,
     percentile_table,
     round_edges,
@@ -192,6 +194,7 @@ def _report(results_dir: Path, out_dir: Path, files) -> dict:
     valid_runs = data[data["outcome"] != ERROR]
     by_factor = pd.concat([outcome_table(valid_runs.assign(bin=_bins(valid_runs[f])[0]), ["shift", "bin"]).assign(factor=f)
                            for f in factors], ignore_index=True) if factors else pd.DataFrame()
+    named = named_factor_table(data, factors)
     modes = failure_modes(data)
     mode_tables = {mode: mode_by_factor(data, indicator, factors).assign(mode=mode) for mode, indicator in modes}
     if {"cone_torque_nm", "index_torque_nm"} <= set(data.columns):
@@ -201,7 +204,8 @@ def _report(results_dir: Path, out_dir: Path, files) -> dict:
                         ("global_sensitivity", global_indices), ("failure_by_factor", by_factor),
                         ("failure_modes_by_factor", pd.concat(list(mode_tables.values()), ignore_index=True)
                          if mode_tables else pd.DataFrame(columns=["mode"])),
-                        ("failure_with_and_without_extrapolated", extrapolation)):
+                        ("failure_with_and_without_extrapolated", extrapolation),
+                        *((("by_named_factor", named),) if not named.empty else ())):
         path = out_dir / f"{name}.csv"
         with files.writing(path) as temporary:
             frame.to_csv(temporary, index=False)
@@ -295,14 +299,15 @@ def _report(results_dir: Path, out_dir: Path, files) -> dict:
         for ax, factor in zip(axes.flat, factors):
             part = by_factor[by_factor["factor"] == factor]
             categories = list(_bins(valid_runs[factor])[0].categories)
+            categorical = not pd.api.types.is_numeric_dtype(valid_runs[factor])  # names: no line between them
             for shift in shifts:
                 rows = part[part["shift"] == shift].set_index("bin").reindex(categories)
                 x = np.arange(len(categories))
                 ax.errorbar(x, rows["p_failure"], yerr=[rows["p_failure"] - rows["p_failure_low"],
                                                        rows["p_failure_high"] - rows["p_failure"]],
-                            marker="o", ms=3, lw=1, capsize=2, label=str(shift))
+                            marker="o", ms=3, lw=1, ls="none" if categorical else "-", capsize=2, label=str(shift))
             ax.set_xticks(range(len(categories)), categories, rotation=60, fontsize=6)
-            ax.set_xlabel(f"{factor} [{unit_of(factor) or '-'}]", fontsize=8)
+            ax.set_xlabel(factor if categorical else f"{factor} [{unit_of(factor) or '-'}]", fontsize=8)
             ax.set_ylabel("failure probability [-]", fontsize=8)
             ax.set_ylim(-0.03, 1.03)
             ax.grid(alpha=0.3)
@@ -361,7 +366,7 @@ def _report(results_dir: Path, out_dir: Path, files) -> dict:
     html_path = out_dir / "report.html"
     files.write_text(html_path, _html(results_dir, manifest, data, factors, shifts, overall, extrapolation, outcomes,
                                       percentiles, sensitivity, global_indices, global_method, modes, mode_tables, errors,
-                                      written, study, files))
+                                      written, study, files, named))
     written["report_html"] = html_path
 
     # report.md
@@ -395,6 +400,10 @@ def _report(results_dir: Path, out_dir: Path, files) -> dict:
         _markdown(sensitivity),
         "![sensitivity](sensitivity.png)", "",
     ]
+    if not named.empty:
+        lines[-3:-3] = [NAMED_FACTORS_NOTE, ""]
+        lines += ["## Named factors", "", "Per shift and name: failure probability (Wilson 95 % interval) and the "
+                  "medians of the engaged runs (`by_named_factor.csv`).", "", _markdown(named)]
     if errors:
         lines += ["## Error rows", "", f"{sum(errors.values()):,} runs could not be simulated; the most frequent messages:", ""]
         for message, count in sorted(errors.items(), key=lambda item: -item[1])[:10]:

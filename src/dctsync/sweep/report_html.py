@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from dctsync.sweep.chunk import ERROR
-from dctsync.sweep.statistics import OUTCOME_ORDER, failed, wilson_interval
+from dctsync.sweep.statistics import NAMED_FACTORS_NOTE, OUTCOME_ORDER, failed, wilson_interval
 
 #: What each failing outcome means physically (docs/engine.md); an outcome or ``*_exceeded`` column
 #: not listed is reported with its recorded reasons only.
@@ -91,7 +91,7 @@ def _mode_text(mode: str, indicator: pd.Series, data: pd.DataFrame, table: pd.Da
 
 
 def _html(results_dir, manifest, data, factors, shifts, overall, extrapolation, outcomes, percentiles, sensitivity,
-          global_indices, global_method, modes, mode_tables, errors, written, study, files) -> str:
+          global_indices, global_method, modes, mode_tables, errors, written, study, files, named=None) -> str:
     """The self-contained sweep report: provenance header, findings, failure by factor, one section per failure mode, sensitivities."""
     from dctsync._provenance import provenance
     from dctsync.studies.report import STYLE, _text, provenance_section
@@ -129,6 +129,9 @@ def _html(results_dir, manifest, data, factors, shifts, overall, extrapolation, 
              "<p>Round bins of each varied factor (a factor with few values: each value); the full table is "
              "failure_by_factor.csv.</p>",
              _figure_html(files, written, "failure_by_factor_plot", "Failure probability against each factor, per shift.")]
+    if named is not None and not named.empty:
+        parts += ["<p>Per shift and name of each factor of names: failure probability and the medians of the engaged "
+                  "runs (by_named_factor.csv). " + _text(NAMED_FACTORS_NOTE) + "</p>", _table_html(named)]
     parts.append('<h2 id="modes">Failure modes</h2>')
     if not modes:
         parts.append("<p>No run failed.</p>")

@@ -345,6 +345,10 @@ def _holds_samples(study: Study, index: int, frame: pd.DataFrame) -> str:
     if study.operating_point == "output_speed_rpm":
         inputs.append("output_speed_rpm")
     for name in inputs:
+        if name in study.factors and study.factors[name].categorical:
+            if not np.array_equal(frame[name].to_numpy(dtype=object), samples[name]):
+                return f"its {name} values are not the study's samples"
+            continue
         drawn = np.asarray(samples[name], dtype=float)
         given = ~np.isnan(drawn)  # a force not varied is the transmission's, filled in by the run
         if not np.array_equal(frame[name].to_numpy(dtype=float)[given], drawn[given]):

@@ -25,7 +25,7 @@ def sensitivity_table(data: pd.DataFrame, factors, output: str = "engagement_tim
     rows = []
     subset = data[data["outcome"] == "engaged"] if output != "failed" else data[data["outcome"] != ERROR]
     for shift, group in subset.groupby("shift", observed=True):
-        varied = [f for f in factors if group[f].nunique() > 1]
+        varied = [f for f in factors if group[f].nunique() > 1 and _ordered(group[f])]
         if len(group) < 3 or not varied or group[output].nunique() < 2:
             continue
         ranks = group[varied + [output]].rank()
@@ -39,6 +39,17 @@ def sensitivity_table(data: pd.DataFrame, factors, output: str = "engagement_tim
             rows.append({"shift": shift, "output": output, "factor": factor, "spearman": rho, "src": coefficients[j],
                          "runs": len(group)})
     return pd.DataFrame(rows, columns=["shift", "output", "factor", "spearman", "src", "runs"])
+
+
+def _ordered(values: pd.Series) -> bool:
+    """Whether a factor's values are numbers: a rank correlation, a regression or RBD-FAST's ordering need an
+    order, which the names of a categorical factor (a cone material) do not have. Its effect shows in the
+    failure by factor and, with a Sobol' design, in the Sobol' indices (which need only the outputs)."""
+    return pd.api.types.is_numeric_dtype(values)
+
+
+def _level(value) -> str:
+    return value if isinstance(value, str) else f"{value:g}"
 
 
 #: Outputs of the global sensitivity analysis: the failure indicator, and the engagement time with
@@ -73,7 +84,7 @@ def global_sensitivity(data: pd.DataFrame, study, factors) -> tuple[pd.DataFrame
         for cell, group in frame.groupby("cell", sort=True):
             if len(group) != per_cell or (group["outcome"] == ERROR).any():
                 continue  # unfinished, or holes where the transmission refused a sample
-            label = str(group["shift"].iloc[0]) + "".join(f", {name} = {group[name].iloc[0]:g}" for name in study.grid_factors)
+            label = str(group["shift"].iloc[0]) + "".join(f", {name} = {_level(group[name].iloc[0])}" for name in study.grid_factors)
             for output in GLOBAL_OUTPUTS:
                 y = group.sort_values("sample")[output].to_numpy(dtype=float)
                 if np.ptp(y) == 0:
@@ -87,7 +98,7 @@ def global_sensitivity(data: pd.DataFrame, study, factors) -> tuple[pd.DataFrame
         return pd.DataFrame(rows, columns=columns), "Sobol' indices (Saltelli design, SALib sobol.analyze)"
     seed = study.design.seed if study is not None else 0
     for shift, group in frame[frame["outcome"] != ERROR].groupby("shift", observed=True):
-        varied = [f for f in randoms if group[f].nunique() > 1]
+        varied = [f for f in randoms if group[f].nunique() > 1 and _ordered(group[f])]
         if len(group) < 50 or not varied:  # RBD-FAST needs N > 2M, M = 10 harmonics, and some runs per curve
             continue
         X = group[varied].to_numpy(dtype=float)

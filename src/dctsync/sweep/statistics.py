@@ -76,7 +76,12 @@ def round_edges(low: float, high: float, n_bins: int = 8) -> np.ndarray:
 
 
 def _bins(values: pd.Series, max_levels=12, n_bins=8):
-    """Labels of a factor's bins and their centres: its own values when few, else round-edged intervals."""
+    """Labels of a factor's bins and their centres: its own values when few, else round-edged intervals.
+
+    A categorical factor (names, such as a cone material) is binned by name, in alphabetical order."""
+    if not pd.api.types.is_numeric_dtype(values):
+        levels = sorted(values.dropna().astype(str).unique())
+        return pd.Categorical(values.astype(str), categories=levels), np.asarray(levels, dtype=object)
     levels = np.unique(values.dropna())
     if levels.size <= max_levels:
         labels = pd.Categorical(values.map(lambda v: f"{v:g}"), categories=[f"{v:g}" for v in levels])
@@ -167,6 +172,35 @@ def mode_by_factor(data: pd.DataFrame, indicator: pd.Series, factors) -> pd.Data
             rows.append({"factor": factor, "bin": label, "runs": n, "mode_count": k, "p_mode": k / n if n else math.nan,
                          "p_mode_low": float(low), "p_mode_high": float(high)})
     return pd.DataFrame(rows, columns=["factor", "bin", "runs", "mode_count", "p_mode", "p_mode_low", "p_mode_high"])
+
+#: What the sensitivities do with a factor of names (docs/sweeps.md, Categorical factors).
+NAMED_FACTORS_NOTE = ("A factor of names (a cone material, a friction law) has no order: the rank correlations, "
+                      "the regression and RBD-FAST leave it out (a Saltelli design's Sobol' indices keep it); its "
+                      "effect is in the table by name (by_named_factor.csv) and the failure by factor.")
+
+
+def named_factor_table(data: pd.DataFrame, factors) -> pd.DataFrame:
+    """Per shift and name of each categorical factor (a cone material, a friction law): the runs, the failure
+    probability with its Wilson 95 % interval, and the median engagement time and specific friction work of the
+    engaged runs. Names have no order, so this table, not a rank correlation, shows their effect."""
+    columns = ["shift", "factor", "value", "runs", "p_failure", "p_failure_low", "p_failure_high",
+               *(f"{column}_p50" for column in VALUE_COLUMNS)]
+    rows = []
+    valid = data[data["outcome"] != ERROR]
+    fails = failed(valid)
+    for factor in factors:
+        if pd.api.types.is_numeric_dtype(data[factor]):
+            continue
+        for (shift, value), group in valid.groupby(["shift", factor], observed=True, sort=True):
+            k, n = int(fails[group.index].sum()), len(group)
+            low, high = wilson_interval(k, n)
+            row = {"shift": shift, "factor": factor, "value": value, "runs": n, "p_failure": k / n,
+                   "p_failure_low": float(low), "p_failure_high": float(high)}
+            engaged = group[group["outcome"] == "engaged"]
+            for column in VALUE_COLUMNS:
+                row[f"{column}_p50"] = float(engaged[column].median()) if len(engaged) else math.nan
+            rows.append(row)
+    return pd.DataFrame(rows, columns=columns)
 
 
 def blocking_margin(data: pd.DataFrame) -> pd.Series:

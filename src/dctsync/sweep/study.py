@@ -102,8 +102,11 @@ class _Section(BaseModel):
 class Factor(_Section):
     """One varied quantity: a list of values, a uniform range, or a distribution."""
 
-    values: list[float] | None = Field(default=None, json_schema_extra={"unit": "the factor's"}, description="The values the factor takes, in the "
-                                       "factor's unit (the unit its name ends in); a grid crosses them, a draw picks one.")
+    values: list[float] | list[str] | None = Field(
+        default=None, json_schema_extra={"unit": "the factor's"}, description="The values the factor takes, in the "
+        "factor's unit (the unit its name ends in); a grid crosses them, a draw picks one. Names instead of numbers "
+        "for a field that takes a name (a categorical factor: gears.*.synchroniser.cone_material = [\"brass\", "
+        "\"carbon\"], cone_friction_law).")
     low: float | None = Field(default=None, json_schema_extra={"unit": "the factor's"}, description="Lower end of a uniform (or truncated normal) factor, in the factor's unit.")
     high: float | None = Field(default=None, json_schema_extra={"unit": "the factor's"}, description="Upper end of a uniform (or truncated normal) factor, in the factor's unit.")
     distribution: Literal["uniform", "normal", "uniform01"] | None = Field(
@@ -111,6 +114,20 @@ class Factor(_Section):
         "truncated to [low, high]) or uniform01 (the dog-tooth alignment, a fraction of the pitch).")
     mean: float | None = Field(default=None, json_schema_extra={"unit": "the factor's"}, description="Mean of a normal factor, in the factor's unit.")
     std: float | None = Field(default=None, gt=0.0, json_schema_extra={"unit": "the factor's"}, description="Standard deviation of a normal factor (> 0), in the factor's unit.")
+
+    @field_validator("values", mode="before")
+    @classmethod
+    def _one_kind_of_value(cls, value):
+        """Numbers or names, not both: a mix would otherwise be refused twice, once per reading."""
+        if isinstance(value, list) and any(isinstance(v, str) for v in value) and not all(isinstance(v, str) for v in value):
+            raise ValueError(f"= {value!r}: mixes numbers and names; give numbers (a quantity) or names (a field "
+                             "that takes a name, such as cone_material)")
+        return value
+
+    @property
+    def categorical(self) -> bool:
+        """Whether the factor lists names (``values = ["brass", "carbon"]``) rather than numbers."""
+        return bool(self.values) and isinstance(self.values[0], str)
 
     @property
     def kind(self) -> str:
@@ -141,7 +158,7 @@ class Factor(_Section):
         for key in ("values", "low", "high", "mean", "std"):
             value = getattr(self, key)
             numbers = value if isinstance(value, list) else [value] if value is not None else []
-            if any(not math.isfinite(v) for v in numbers):
+            if any(not isinstance(v, str) and not math.isfinite(v) for v in numbers):
                 problems.append((f"{path}.{key}", f"= {value!r}: must be finite"))
         ends_finite = all(v is not None and math.isfinite(v) for v in (self.low, self.high))
         if ends_finite and not self.low < self.high:  # a non-finite end is refused above, once
@@ -166,7 +183,7 @@ class Factor(_Section):
         """
         kind = self.kind
         if kind == "values":
-            choices = np.asarray(self.values, dtype=float)
+            choices = self.value_array()
             return choices[np.minimum((uniforms * choices.size).astype(np.int64), choices.size - 1)]
         if kind == "uniform" and whole:
             return np.minimum(np.floor(self.low + uniforms * (self.high - self.low + 1.0)), self.high)
@@ -184,6 +201,10 @@ class Factor(_Section):
         if self.low is not None or self.high is not None:  # rounding only: z lies in [a, b]
             values = np.clip(values, -np.inf if self.low is None else self.low, np.inf if self.high is None else self.high)
         return values
+
+    def value_array(self) -> np.ndarray:
+        """The listed values as an array: float64, or objects (strings) for a categorical factor."""
+        return np.asarray(self.values, dtype=object if self.categorical else float)
 
     def standardised_bounds(self) -> tuple[float, float]:
         """A normal factor's ``((low - mean) / std, (high - mean) / std)``, infinite where an end is open."""
@@ -439,7 +460,7 @@ class Study(_Section):
         position = np.unravel_index(cell, shape)
         out = {"sample": index, "shift": position[0].astype(np.int64)}
         for name, where in zip(self.grid_factors, position[1:]):
-            out[name] = np.asarray(self.factors[name].values, dtype=float)[where]
+            out[name] = self.factors[name].value_array()[where]
         randoms = self.random_factors
         if randoms and self.sampling.method == "sobol":
             uniforms = self.saltelli_uniforms()[index % self.samples_per_cell]
@@ -506,6 +527,10 @@ class Study(_Section):
             problems += shape
             if shape:
                 continue
+            named = _categorical_problems(path, name, factor)
+            problems += named
+            if named:
+                continue
             if factor.kind == "normal":
                 problems += factor.truncation_problems(path)
                 scalar = SCALAR_FACTORS.get(name) or (low_t, high_t, "°C")
@@ -548,6 +573,29 @@ class Study(_Section):
                 if metric not in METRIC_NAMES:
                     problems.append((f"metrics.{i}", f"= {metric!r}: not a metric; choose from {', '.join(METRIC_NAMES)} (or [\"all\"])"))
         return problems
+
+
+def _categorical_problems(path, name, factor) -> list[tuple[str, str]]:
+    """A list of names: only for a transmission field that takes one of a set of names, and each one of them;
+    and such a field takes names only."""
+    if not factor.categorical:
+        choices = None if name in SCALAR_FACTORS else Transmission.choices(name)
+        if choices is None:
+            return []
+        key, value = (factor.bounds() or [("distribution", factor.distribution)])[0]
+        return [(f"{path}.{key}", f"= {value!r}: {name.rsplit('.', 1)[-1]} takes a name; give values = [...] of "
+                                  f"{', '.join(choices)}")]
+    if name in SCALAR_FACTORS:
+        return [(f"{path}.values", f"= {factor.values!r}: {name} is a number; give numbers")]
+    choices = Transmission.choices(name)
+    if choices is None:
+        if Transmission._field_of(name) is None:
+            return [(path, "names no factor (temperature_c, sleeve_force_n, output_speed_rpm, engine_speed_rpm, "
+                           "vehicle_speed_kmh, dog_alignment) and no field of the transmission file")]
+        return [(f"{path}.values", f"= {factor.values!r}: {name.rsplit('.', 1)[-1]} is a number; names are for a field "
+                                   "that takes a name (such as gears.*.synchroniser.cone_material)")]
+    return [(f"{path}.values.{i}", f"= {value!r}: must be one of {', '.join(choices)}")
+            for i, value in enumerate(factor.values) if value not in choices]
 
 
 def _count_problems(path, name, factor) -> list[tuple[str, str]]:
