@@ -4,6 +4,7 @@ the schema's refusals."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -297,6 +298,16 @@ def test_shift_prints_the_friction_range_it_used(reference, tmp_path, capsys):
     assert f"cone friction: material law (brass), mu {low:.4f} to {high:.4f} over speed matching" in out
     code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", width=200)
     assert code == 0 and "cone friction:" not in out  # the constant law: the T_C of the line above
+    # --json carries the same range, and the constant law's single value
+    code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", "--transmission", path, "--json")
+    assert code == 0
+    assert json.loads(out)["cone_friction_used"] == {"law": "material", "cone_material": "brass", "lowest_friction": low,
+                                                     "highest_friction": high, "over": "speed matching",
+                                                     "nominal_cone_friction": 0.1}
+    assert 0.09 < low < high < 0.12
+    code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", "--json")
+    used = json.loads(out)["cone_friction_used"]
+    assert (used["law"], used["cone_material"], used["lowest_friction"], used["highest_friction"]) == ("constant", None, 0.1, 0.1)
 
 
 def test_friction_coefficients_refuse_bad_arguments(reference):

@@ -111,7 +111,8 @@ def shift(shift_name: str = typer.Argument(..., metavar="FROM-TO", help="Shift, 
         interval = engagement_interval(trans, fitted, shift_name, temperature, result.metrics["sleeve_speed_rpm"],
                                        sleeve_force_n=result.metrics["sleeve_force_n"], samples=fit_samples)
     if as_json:
-        _print_json({**result.to_dict(), **({"advice": advice} if advice is not None else {}),
+        friction = cone_friction_used(result, trans.gear(result.target_gear).synchroniser)
+        _print_json({**result.to_dict(), "cone_friction_used": friction, **({"advice": advice} if advice is not None else {}),
                      **({"fit_interval": interval} if interval is not None else {})})
     if result.outcome == "did_not_finish":  # a failure of ours, not a result: nothing written, exit 1
         errors.print(f"error: {result.shift} at {result.temperature_c:g} °C did not finish: {result.reason}",
@@ -226,9 +227,24 @@ def _check_force_law(trans: Transmission, force_profile: Optional[str], times: d
                        f"points; it has {points}")
 
 
-def _print_shift(result, synchroniser):
+def cone_friction_used(result, synchroniser) -> dict:
+    """The cone friction law a run used and the range of its dynamic coefficient over speed matching
+    (:func:`dctsync.cone_friction.friction_range`; NaN without a speed matching), for the text and the JSON."""
     from dctsync.cone_friction import friction_range
 
+    m = result.metrics
+    low = high = math.nan
+    if math.isfinite(m["speed_matching_slip_rpm"]):
+        low, high = friction_range(synchroniser, result.temperature_c, m["speed_matching_slip_rpm"],
+                                   m["synchronising_force_n"] if math.isfinite(m["synchronising_force_n"])
+                                   else m["sleeve_force_n"])
+    return {"law": synchroniser.cone_friction_law,
+            "cone_material": synchroniser.cone_material if synchroniser.cone_friction_law == "material" else None,
+            "lowest_friction": low, "highest_friction": high, "over": "speed matching",
+            "nominal_cone_friction": synchroniser.cone_friction}
+
+
+def _print_shift(result, synchroniser):
     m = result.metrics
     law = ", ".join([f"{result.force_profile['law']} law"] + [
         f"{key} {value if isinstance(value, list) else format(value, 'g')}"
@@ -244,9 +260,8 @@ def _print_shift(result, synchroniser):
                   f"T_C {m['cone_torque_nm']:.1f} N m, T_I {m['index_torque_nm']:.1f} N m")
     console.print(_open_clutch_line(clutch), highlight=False)
     if synchroniser.cone_friction_law != "constant" and math.isfinite(m["speed_matching_slip_rpm"]):
-        low, high = friction_range(synchroniser, result.temperature_c, m["speed_matching_slip_rpm"],
-                                   m["synchronising_force_n"] if math.isfinite(m["synchronising_force_n"])
-                                   else m["sleeve_force_n"])
+        used = cone_friction_used(result, synchroniser)
+        low, high = used["lowest_friction"], used["highest_friction"]
         console.print(f"cone friction: {synchroniser.cone_friction_law} law"
                       f"{f' ({synchroniser.cone_material})' if synchroniser.cone_friction_law == 'material' else ''}, "
                       f"mu {low:.4f} to {high:.4f} over speed matching (T_C above is at cone_friction "
