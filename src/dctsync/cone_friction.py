@@ -252,3 +252,14 @@ def friction_range(synchroniser, temperature_c: float, slip_rpm: float, sleeve_f
     speeds = np.linspace(0.0, slip * synchroniser.mean_cone_radius, RANGE_SAMPLES)
     mu = friction_coefficients(synchroniser, speeds, temperature_c, float(sleeve_force_n))
     return float(mu.min()), float(mu.max())
+
+
+def speed_matching_range(synchroniser, temperature_c: float, metrics) -> tuple[float, float]:
+    """(lowest, highest) dynamic cone friction [-] a run's speed matching used (:func:`friction_range` from its
+    ``speed_matching_slip_rpm`` at its ``synchronising_force_n``, else its ``sleeve_force_n``); NaNs without a
+    speed matching. ``metrics``: a :attr:`dctsync.shift_result.ShiftResult.metrics` mapping."""
+    if not math.isfinite(metrics["speed_matching_slip_rpm"]):
+        return math.nan, math.nan
+    force = metrics["synchronising_force_n"]
+    return friction_range(synchroniser, temperature_c, metrics["speed_matching_slip_rpm"],
+                          force if math.isfinite(force) else metrics["sleeve_force_n"])

@@ -229,15 +229,10 @@ def _check_force_law(trans: Transmission, force_profile: Optional[str], times: d
 
 def cone_friction_used(result, synchroniser) -> dict:
     """The cone friction law a run used and the range of its dynamic coefficient over speed matching
-    (:func:`dctsync.cone_friction.friction_range`; NaN without a speed matching), for the text and the JSON."""
-    from dctsync.cone_friction import friction_range
+    (:func:`dctsync.cone_friction.speed_matching_range`; NaN without one), for the text and the JSON."""
+    from dctsync.cone_friction import speed_matching_range
 
-    m = result.metrics
-    low = high = math.nan
-    if math.isfinite(m["speed_matching_slip_rpm"]):
-        low, high = friction_range(synchroniser, result.temperature_c, m["speed_matching_slip_rpm"],
-                                   m["synchronising_force_n"] if math.isfinite(m["synchronising_force_n"])
-                                   else m["sleeve_force_n"])
+    low, high = speed_matching_range(synchroniser, result.temperature_c, result.metrics)
     return {"law": synchroniser.cone_friction_law,
             "cone_material": synchroniser.cone_material if synchroniser.cone_friction_law == "material" else None,
             "lowest_friction": low, "highest_friction": high, "over": "speed matching",

@@ -43,12 +43,15 @@ from dctsync.plots.legends import (  # noqa: E402, F401
     place_legend,
 )
 from dctsync.plots.reproduction import (  # noqa: E402, F401
+    LINING_COLOURS,
+    LINING_STYLES,
     TEMPERATURE_COLOURS,
     TORNADO_COLOURS,
     TORNADO_FACTORS,
     assumed_against_simulated_drag,
     classical_against_simulated,
     drag_over_engagements,
+    linings_figure,
     shift_colours,
     temperature_figure,
     tornado_figure,

@@ -161,6 +161,46 @@ def temperature_figure(runs, title="4→3 downshift at several oil temperatures"
     return figure
 
 
+#: Colours of the cone friction laws in the linings comparison; line styles of its oil temperatures.
+LINING_COLOURS = {"constant (paper)": "0.35", "brass law": "#c08400", "carbon law": "#1f5fa8"}
+LINING_STYLES = {0.0: "-", 40.0: "--"}
+
+
+def linings_figure(frames, title="4→3 downshift, two linings in cold and warm oil (beyond the paper)"):
+    """Target-gear speed and the cone friction of speed matching against time, one line per lining and oil
+    temperature (colour: the lining's law; line style: the temperature).
+
+    ``frames``: list of ``(label, frame)``, each frame with ``lining``, ``temperature_c``, ``time_s``,
+    ``target_speed_rpm``, ``sleeve_speed_rpm`` and ``cone_friction`` (NaN outside speed matching)
+    (:func:`dctsync.studies.linings.friction_over_time`).
+    """
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(A4_WIDTH_IN, 6.4), sharex=True)
+    end_ms = 0.0
+    for label, frame in frames:
+        lining, temperature = frame["lining"].iloc[0], float(frame["temperature_c"].iloc[0])
+        style = {"color": LINING_COLOURS.get(lining), "ls": LINING_STYLES.get(temperature, ":"), "lw": 1.4}
+        time_ms = frame["time_s"].to_numpy() * 1000.0
+        top.plot(time_ms, frame["target_speed_rpm"], label=label, **style)
+        matching = frame["cone_friction"].notna().to_numpy()
+        bottom.plot(time_ms[matching], frame["cone_friction"].to_numpy()[matching], label=label, **style)
+        end_ms = max(end_ms, float(time_ms[-1]))
+    sleeve_rpm = float(frames[0][1]["sleeve_speed_rpm"].iloc[0])
+    top.axhline(sleeve_rpm, color="k", lw=0.8, ls=":", label=f"sleeve ({sleeve_rpm:.0f} rpm)")
+    top.set_ylabel("target gear speed [rpm]")
+    top.set_title(title, fontsize=10)
+    top.grid(alpha=0.3)
+    bottom.set_ylabel("cone friction in speed matching [-]")
+    bottom.set_xlabel("time from sleeve start [ms]")
+    bottom.set_xlim(0.0, end_ms)
+    bottom.grid(alpha=0.3)
+    bottom.legend(handles=bottom.get_lines(), fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3,
+                  frameon=False)
+    figure.tight_layout()
+    sleeve = top.get_lines()[-1:]
+    place_legend(top, sleeve, [line.get_label() for line in sleeve], fontsize=7)
+    return figure
+
+
 TORNADO_FACTORS = 10
 TORNADO_COLOURS = {"-20 %": "#2171b5", "+20 %": "#fd8d3c"}
 

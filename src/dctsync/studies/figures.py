@@ -36,6 +36,7 @@ from dctsync.studies.evidence import (
     opposing,
     speed_matching_rows,
 )
+from dctsync.studies.linings import FIGURE_STEM as LININGS_STEM
 
 FIGURE_STEMS = (
     "fig03_sync_time", "fig04_sync_energy", "fig05_assumed_vs_simulated_drag", "fig06_upshift_drag",
@@ -45,8 +46,9 @@ FIGURE_STEMS = (
 VARIANT_SUFFIX = f"_{OTHER_VARIANT}_variant"
 OTHER_VARIANT_STEMS = ("fig09_downshift_4_3_drag" + VARIANT_SUFFIX, "fig12_temperature" + VARIANT_SUFFIX)
 TORNADO_STEMS = tuple(f"robustness_tornado_{variant}" for variant in VARIANTS)
-#: Beyond the paper: the 4→3 sleeve forces and thermal load (Fig 13).
-BEYOND_STEMS = ("fig13_downshift_4_3_forces",)
+#: Beyond the paper: the 4→3 sleeve forces and thermal load (Fig 13); two linings in cold oil (Fig 14,
+#: :mod:`dctsync.studies.linings`).
+BEYOND_STEMS = ("fig13_downshift_4_3_forces", LININGS_STEM)
 
 
 def progress_curve(result: ShiftResult, points: int):
@@ -306,6 +308,16 @@ def _fig13(writer: _FigureWriter, down: ShiftResult) -> None:
                f"thermal margin {shown('thermal_margin', '+.2f')} (docs/actuator.md, docs/thermal.md). Not in the paper.")
     writer.write(BEYOND_STEMS[0], plots_module().shift_force_figure(down), _trace_columns(down, FORCE_COLUMNS),
                  "Fig 13: the 4→3 downshift at 40 °C, sleeve forces over time and travel, and its thermal load", caption)
+
+
+def _fig14(writer: _FigureWriter, runs, table: pd.DataFrame) -> None:
+    """Beyond the paper: the 4→3 at 0 and 40 °C with the brass and carbon material laws beside the constant one."""
+    from dctsync.studies import linings
+
+    frames = [(f"{run.lining}, {run.temperature_c:g} °C", linings.friction_over_time(run)) for run in runs]
+    writer.write(LININGS_STEM, plots_module().linings_figure(frames), pd.concat([f for _, f in frames], ignore_index=True),
+                 "Fig 14 (beyond the paper): the cold-oil engagement of two linings, 4→3 at 0 and 40 °C",
+                 linings.caption(table))
 
 
 def _fig09(writer: _FigureWriter, down: ShiftResult, stem: str, title: str, note: str = "", figure_title=None):

@@ -366,8 +366,33 @@ SUMMARY_COLUMNS = (
 )
 
 
+LININGS_COLUMNS = (
+    ("lining", "lining", ""), ("T [°C]", "temperature_c", ".0f"), ("start [rpm]", "initial_target_speed_rpm", ".0f"),
+    ("outcome", "outcome", ""), ("speed matching [ms]", "speed_matching_time_ms", ".2f"),
+    ("engaged at [ms]", "engagement_time_ms", ".2f"), ("lowest μ [-]", "lowest_friction", ".4f"),
+    ("highest μ [-]", "highest_friction", ".4f"), ("cone energy [J]", "cone_friction_work_j", ".3f"),
+    ("specific friction work [mJ/mm²]", "specific_friction_work_mj_mm2", ".3f"),
+)
+
+
+def _linings_section(table) -> str:
+    """Beyond the paper: the 4→3 of two linings on their material laws beside the constant law, 0 and 40 °C."""
+    from dctsync.studies import linings
+
+    return "\n".join([
+        '<h2 id="linings">Beyond the paper: the cold-oil engagement of two linings</h2>',
+        "<p>Not in the paper, which gives every ring a constant cone friction of 0.1. The 4→3 downshift of the "
+        "corrected variant (its fitted sleeve force) at 0 and 40 °C with every ring on the brass and the carbon "
+        "material law (docs/cone-friction.md: μ over sliding speed, oil temperature and contact pressure; the laws' "
+        "parameters are assumed, not measured), each from the free-wheeling speed of its own oil temperature, beside "
+        f"the constant law. μ: the lowest and highest dynamic cone friction over speed matching. Fig 14 shows the "
+        f"runs; {_text(linings.TABLE_FILE)} holds the table.</p>",
+        f"<p>{_text(linings.finding(table))}</p>",
+        _frame_table(linings.in_ms(table), LININGS_COLUMNS)])
+
+
 def write_report(path, *, evidence, transmission_path, figures, comparison, summary, notes=(), sensitivity=None,
-                 sensitivity_note="", info=None, files=None) -> Path:
+                 sensitivity_note="", info=None, files=None, linings=None) -> Path:
     """Write the self-contained HTML page to ``path`` and return it.
 
     Parameters
@@ -395,6 +420,9 @@ def write_report(path, *, evidence, transmission_path, figures, comparison, summ
     files : dctsync._files.FileSet, optional
         The set the page joins (renamed into place with the other files); by default it is written at
         once, whole or not at all.
+    linings : pandas.DataFrame, optional
+        The two linings in cold oil (:func:`dctsync.studies.linings.linings_table`), beyond the paper; no
+        section without it.
     """
     from dctsync._provenance import PAPER_CITATION, provenance
     from dctsync.studies.comparison import FIGURE_VARIANT
@@ -415,7 +443,9 @@ def write_report(path, *, evidence, transmission_path, figures, comparison, summ
         body.append(f'<p class="meta">{_text(note)}</p>')
     body.append('<nav><a href="#key-findings">key findings</a><a href="#finding">per variant</a><a href="#figures">figures</a>'
                 '<a href="#comparison">comparison</a><a href="#robustness">robustness</a>'
-                '<a href="#classical">classical vs simulated</a><a href="#transmission">appendix: transmission</a>'
+                '<a href="#classical">classical vs simulated</a>'
+                + ('<a href="#linings">two linings</a>' if linings is not None else "")
+                + '<a href="#transmission">appendix: transmission</a>'
                 '<a href="#summary">appendix: all simulations</a></nav>')
     body.append(_key_findings_section(evidence, comparison))
     body.append(_finding_section(comparison, evidence))
@@ -429,6 +459,8 @@ def write_report(path, *, evidence, transmission_path, figures, comparison, summ
     for variant, ev in evidence.items():
         body.append(f"<h3><code>{_text(variant)}</code> variant</h3>")
         body.append(_frame_table(ev.classical, CLASSICAL_COLUMNS))
+    if linings is not None:
+        body.append(_linings_section(linings))
     body.append('<h2 id="appendix">Appendix</h2>')
     body.append(_transmission_section(transmission, transmission_path).replace("<h2 ", "<h3 ", 1).replace("</h2>", "</h3>", 1))
     for variant, ev in evidence.items():

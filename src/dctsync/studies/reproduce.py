@@ -41,7 +41,7 @@ from dctsync._files import FileSet, file_set
 from dctsync._text import command
 from dctsync.cooling import FIRST_REPRODUCTION_CLUTCHES
 from dctsync.shift import DESIGN_DRAG
-from dctsync.studies import calibration, sensitivity
+from dctsync.studies import calibration, linings, sensitivity
 from dctsync.studies.claims import CLAIMS, verdict_of
 from dctsync.studies.comparison import (  # noqa: F401  (re-exported: the comparison's names as they were here)
     CALIBRATION_TARGETS,
@@ -84,6 +84,7 @@ from dctsync.studies.figures import (  # noqa: F401  (re-exported: the figures' 
     VARIANT_SUFFIX,
     _fig09,
     _fig12,
+    _fig14,
     _figures,
     _FigureWriter,
     _tornado_figures,
@@ -100,7 +101,7 @@ SLEEVE_SPEED_RPM = 1500.0
 FULL_POINTS, QUICK_POINTS = 240, 40
 FULL_DPI, QUICK_DPI = 150, 80
 
-OTHER_FILES = ("summary.csv", "summary.csv.json", "comparison.md", "report.html")
+OTHER_FILES = ("summary.csv", "summary.csv.json", linings.TABLE_FILE, "comparison.md", "report.html")
 #: Significant digits of summary.csv: the integrator's relative tolerance is 1e-9
 #: (:data:`dctsync.shift.RTOL`), so a tenth digit is noise (1500.0000000000002 is 1500).
 SUMMARY_DIGITS = 9
@@ -451,19 +452,37 @@ def _run(out, transmission, fmt, quick, transmission_path, stream, with_sensitiv
             results = _simulate(variant_transmission, cases, progress, variant)
             evidence[variant] = Evidence(variant_transmission, results, _classical_table(variant_transmission, results))
             summaries.append(_summary(cases, results, variant, variant_transmission))
+        lining_runs = _linings(evidence[FIGURE_VARIANT].transmission, progress)
         robustness, fragile = (_robustness(evidence, progress, quick) if with_sensitivity
                                else (None, {variant: None for variant in VARIANTS}))
     summary = pd.concat(summaries, ignore_index=True)
     with file_set() as output:  # every file written beside its name, then all renamed together
         report_path, files, rows, writer, perturbed = _write_files(
-            output, out, fmt, quick, transmission_path, evidence, summary, robustness, fragile, points, started)
+            output, out, fmt, quick, transmission_path, evidence, summary, robustness, fragile, points, started,
+            lining_runs)
     elapsed = time.perf_counter() - started
     print(_closing_summary(evidence, perturbed, files, out, report_path, elapsed), file=stream, flush=True)
     return Reproduction(out=out, files=files, evidence=evidence, summary=summary, comparison=rows, elapsed_s=elapsed,
                         sensitivity=robustness, figures=writer.figures)
 
 
-def _write_files(output, out, fmt, quick, transmission_path, evidence, summary, robustness, fragile, points, started):
+def _linings(transmission, progress) -> list:
+    """Beyond the paper: the 4→3 of two linings in cold and warm oil (:mod:`dctsync.studies.linings`)."""
+    count = len(linings.lining_transmissions(transmission)) * len(linings.LINING_TEMPERATURES_C)
+    task = progress.add_task("two linings (beyond the paper)", total=count, case="")
+    done = []
+
+    def on_run(label):
+        progress.update(task, completed=len(done), case=label)
+        done.append(label)
+
+    runs = linings.run_linings(transmission, SLEEVE_SPEED_RPM, on_run=on_run)
+    progress.update(task, completed=count, case="done")
+    return runs
+
+
+def _write_files(output, out, fmt, quick, transmission_path, evidence, summary, robustness, fragile, points, started,
+                 lining_runs):
     """Write every file of the reproduction into ``output``; return (report path, files, comparison rows,
     figure writer, perturbed transmissions)."""
     writer = _FigureWriter(out, fmt, QUICK_DPI if quick else FULL_DPI, output)
@@ -477,6 +496,8 @@ def _write_files(output, out, fmt, quick, transmission_path, evidence, summary, 
     _fig12(writer, other.results, "fig12_temperature" + VARIANT_SUFFIX,
            f"Fig 12, {OTHER_VARIANT} variant: the 4→3 downshift at −20, 0, 40 and 60 °C with the equations as printed",
            f"4→3 downshift at several oil temperatures, {OTHER_VARIANT} variant (equations as printed)")
+    lining_table = linings.linings_table(lining_runs)
+    _fig14(writer, lining_runs, lining_table)
     if robustness is not None:
         _tornado_figures(writer, robustness, fragile, quick)
     rows = comparison(evidence, fragile)
@@ -488,6 +509,10 @@ def _write_files(output, out, fmt, quick, transmission_path, evidence, summary, 
         with output.writing(robustness_path) as temporary:
             robustness.to_csv(temporary, index=False)
         files.append(robustness_path)
+    lining_path = out / linings.TABLE_FILE
+    with output.writing(lining_path) as temporary:
+        lining_table.to_csv(temporary, index=False, float_format=f"%.{SUMMARY_DIGITS}g")
+    files.append(lining_path)
     elapsed = time.perf_counter() - started
     simulations = sum(len(ev.results) for ev in evidence.values())
     perturbed = 0 if robustness is None else int((robustness["factor"] != "nominal").sum())
@@ -501,7 +526,8 @@ def _write_files(output, out, fmt, quick, transmission_path, evidence, summary, 
 
     report_path = write_report(out / "report.html", evidence=evidence, transmission_path=transmission_path,
                                figures=writer.figures, comparison=rows, summary=summary, notes=notes,
-                               sensitivity=robustness, sensitivity_note=sensitivity_note, files=output)
+                               sensitivity=robustness, sensitivity_note=sensitivity_note, files=output,
+                               linings=lining_table)
     files += [comparison_path, report_path]
     return report_path, files, rows, writer, perturbed
 
