@@ -36,8 +36,8 @@ FIGURE_STEMS = (
 # The paper variant beside the corrected one where the variants differ most, and the robustness figures.
 VARIANT_STEMS = ("fig09_downshift_4_3_drag_paper_variant", "fig12_temperature_paper_variant",
                  "robustness_tornado_paper", "robustness_tornado_corrected")
-# Beyond the paper: the 4-3 sleeve forces and thermal load (issue 13).
-BEYOND_STEMS = ("fig13_downshift_4_3_forces",)
+# Beyond the paper: the 4-3 sleeve forces and thermal load (issue 13); two linings in cold oil (issue 24).
+BEYOND_STEMS = ("fig13_downshift_4_3_forces", "fig14_linings_4_3_cold_oil")
 ALL_STEMS = FIGURE_STEMS + VARIANT_STEMS + BEYOND_STEMS
 BEARINGS = ("support_bearings", "idler_bearings", "intershaft_bearings")
 ABSOLUTE = ("support_bearings", "idler_bearings", "tooth_friction", "windage", "cone_films")
@@ -136,7 +136,7 @@ def test_every_numeric_column_of_every_reproduction_file_names_its_unit(study):
 def test_every_listed_file_is_written(study):
     out, _ = study
     expected = [f"{stem}.{suffix}" for stem in ALL_STEMS for suffix in ("png", "csv")]
-    expected += ["summary.csv", "sensitivity.csv", "comparison.md", "report.html"]
+    expected += ["summary.csv", "sensitivity.csv", "linings_4_3_cold_oil.csv", "comparison.md", "report.html"]
     missing = [name for name in expected if not (out / name).is_file()]
     assert not missing
 
@@ -548,3 +548,30 @@ def test_expected_files_are_the_files_a_reproduction_writes(study):
 
     _, reproduction = study
     assert sorted(expected_files("png")) == sorted(path.name for path in reproduction.files)
+
+
+def test_the_two_linings_are_the_4_3_of_each_law_computed_in_the_run_and_marked_beyond_the_paper(study):
+    out, reproduction = study
+    table = pd.read_csv(out / "linings_4_3_cold_oil.csv")
+    assert list(zip(table["lining"], table["temperature_c"])) == [
+        (lining, temperature) for lining in ("constant (paper)", "brass law", "carbon law") for temperature in (0.0, 40.0)]
+    corrected = reproduction.evidence["corrected"].transmission  # its fitted sleeve force
+    law = "gears.*.synchroniser.cone_friction_law"
+    for row in table.to_dict("records"):
+        variant = corrected if row["cone_friction_law"] == "constant" else corrected.with_values(
+            {law: "material", "gears.*.synchroniser.cone_material": row["cone_material"]})
+        metrics = simulate_shift(variant, "4-3", row["temperature_c"], 1500.0, record=False).metrics
+        for name in ("initial_target_speed_rpm", "speed_matching_time_s", "engagement_time_s", "cone_friction_work_j"):
+            assert row[name] == pytest.approx(metrics[name], rel=1e-8), name  # 9 significant digits in the file
+    constant = table[table["cone_friction_law"] == "constant"]
+    assert (constant["lowest_friction"] == 0.1).all() and (constant["highest_friction"] == 0.1).all()
+    at = table.set_index(["lining", "temperature_c"])
+    for temperature in (0.0, 40.0):
+        # the carbon law grips more than brass's over the whole speed matching (docs/cone-friction.md): it is faster
+        assert at.loc[("carbon law", temperature), "lowest_friction"] > at.loc[("brass law", temperature), "lowest_friction"]
+        assert at.loc[("carbon law", temperature), "speed_matching_time_s"] < at.loc[("brass law", temperature), "speed_matching_time_s"]
+    page = html.unescape((out / "report.html").read_text(encoding="utf-8"))
+    assert "Beyond the paper: the cold-oil engagement of two linings" in page
+    assert "Fig 14 (beyond the paper)" in page
+    carbon, brass = at.loc[("carbon law", 0.0), "speed_matching_time_s"], at.loc[("brass law", 0.0), "speed_matching_time_s"]
+    assert f"At 0 °C carbon synchronises in {carbon * 1e3:.2f} ms against brass's {brass * 1e3:.2f} ms" in page
