@@ -11,6 +11,10 @@ and *factors*. Each factor is one of
 * ``distribution = "normal"`` with ``mean`` and ``std``, optionally truncated to ``[low, high]``;
 * ``distribution = "uniform01"``: uniform on ``[0, 1)`` (the dog-tooth alignment).
 
+A field that takes a name (``gears.*.synchroniser.cone_material``, ``cone_friction_law``: a ``Literal`` of the
+transmission schema, :meth:`dctsync.transmission.Transmission.choices`) takes ``values`` only, a list of names
+(a *categorical* factor): sampled as a list of numbers of the same length is, held as text.
+
 Factor names are ``temperature_c``, ``sleeve_force_n``, ``output_speed_rpm``, ``dog_alignment``,
 ``engine_speed_rpm`` or ``vehicle_speed_kmh`` (an operating point instead of the output speed, turned
 into each shift's output speed by :mod:`dctsync.operating`), or a field path of the transmission file (``"gears.*.synchroniser.cone_friction"``,
