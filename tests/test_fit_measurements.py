@@ -116,3 +116,61 @@ def test_parquet_reads_like_csv(tmp_path):
     frame.to_parquet(tmp_path / "rig.parquet")
     with pytest.raises(MeasurementError, match="column 'drag_torque_nm' row 3 = 'nan'"):
         read_measurement(tmp_path / "rig.parquet", "clutch_drag")
+
+
+# -- found by fuzzing the reader (s29 review): each refused with one line naming the column, row or limit
+
+@pytest.mark.parametrize("text, expected", [
+    (CLUTCH.replace("pack\n", "pack,temperature_c\n").replace("odd\n", "odd,80\n"),
+     "column 'temperature_c' appears twice (columns 2 and 5): give each column once"),
+    (CLUTCH.replace("pack\n", "pack, temperature_c\n").replace("odd\n", "odd,40\n"), "column 'temperature_c' appears twice"),
+    (CLUTCH.replace("pack\n", "pack,pack\n").replace("odd\n", "odd,even\n"), "column 'pack' appears twice (columns 4 and 5)"),
+    (CLUTCH.replace("500,40", "500,4_0"), "column 'temperature_c' row 2 = '4_0': must be a finite number between -60 and 250"),
+    (CLUTCH.replace("500,40", "500,0x28"), "column 'temperature_c' row 2 = '0x28': must be a finite number"),
+    (CLUTCH.replace("500,40", "500,\u0664\u0660"), "column 'temperature_c' row 2 = '\u0664\u0660': must be a finite number"),
+    (CLUTCH.replace("500,40", "500,infinity"), "column 'temperature_c' row 2 = 'infinity': must be a finite number"),
+    (CLUTCH.replace("500,40", "500,1e400"), "column 'temperature_c' row 2 = '1e400': must be a finite number"),
+    (CLUTCH.replace(",", ";"), "its header is one column 'slip_speed_rpm;temperature_c;drag_torque_nm;pack': separate the "
+                               "columns with commas, not ';'"),
+    (CLUTCH.replace(",", "\t"), "separate the columns with commas, not a tab"),
+])
+def test_repeated_columns_numbers_python_would_take_and_other_separators_are_refused(tmp_path, text, expected):
+    assert expected in refusal(tmp_path, text)
+
+
+def test_a_number_as_a_file_writes_it_still_reads(tmp_path):
+    path = tmp_path / "rig.csv"
+    path.write_text(CLUTCH.replace("100,40,1.5", "+1e2,40.,.15e1").replace("500,40,2.5", "500, -0.0e0,2.5"), encoding="utf-8")
+    m = read_measurement(path, "clutch_drag")
+    assert list(m.columns["slip_speed_rpm"]) == [100.0, 500.0, 1000.0] and m.columns["drag_torque_nm"][0] == 1.5
+
+
+def test_a_file_too_large_or_with_too_many_rows_is_refused_with_the_limit(tmp_path, monkeypatch):
+    from dctsync.fit import measurements
+
+    monkeypatch.setattr(measurements, "MAX_MEASUREMENT_BYTES", 60)
+    line = refusal(tmp_path, CLUTCH)
+    assert "larger than the 0 MB a measurement file may have: thin the samples" in line
+    monkeypatch.setattr(measurements, "MAX_MEASUREMENT_BYTES", 20_000_000)
+    monkeypatch.setattr(measurements, "MAX_ROWS", 2)
+    assert "has 3 data rows, more than the 2 a measurement file may have" in refusal(tmp_path, CLUTCH)
+
+
+def test_the_limits_refuse_a_50_mb_file_and_keep_a_long_trace():
+    from dctsync.fit import measurements
+
+    # a 10 kHz spin-down of 10 s (100 000 rows of about 30 bytes) is read; 50 MB is refused before reading
+    assert measurements.MAX_ROWS >= 100_000 and 100_000 * 40 < measurements.MAX_MEASUREMENT_BYTES < 50_000_000
+
+
+def test_a_refusal_against_the_transmission_names_the_option_and_the_reason_once(tmp_path, reference):
+    path = tmp_path / "rig.csv"
+    path.write_text(SPIN.replace("4-3", "x"), encoding="utf-8")
+    m = read_measurement(path, "spin_down", what="--spin-down")
+    with pytest.raises(MeasurementError) as error:
+        m.check_against(reference)
+    assert str(error.value).startswith("--spin-down = ") and str(error.value).count("= 'x'") == 1, str(error.value)
+    path.write_text(CLUTCH.replace("500,40", "500,-50"), encoding="utf-8")
+    with pytest.raises(MeasurementError, match=r"^--clutch-drag = .*rig.csv'?: column 'temperature_c' row 2 = -50: "
+                                               r"must be between -40 and 150 °C"):
+        read_measurement(path, "clutch_drag", what="--clutch-drag").check_against(reference)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,8 +42,13 @@ from dctsync._units import unit_of
 
 #: Kinds of measurement file.
 KINDS = ("clutch_drag", "spin_down", "shift_trace")
-#: Largest measurement file read [bytes].
-MAX_MEASUREMENT_BYTES = 200 * 1024 * 1024
+#: Largest measurement file read [bytes], and most data rows: a fit's cost grows with the rows (a million
+#: rows of a drag curve take minutes per start and tell no more than a thinned thousand).
+MAX_MEASUREMENT_BYTES = 20_000_000
+MAX_ROWS = 100_000
+#: A number as a measurement file may write it: ASCII decimal, optionally with an exponent (no ``4_0``, no
+#: ``0x28``, no ``nan``/``inf``, no digits of other scripts, which Python's float() would all take).
+_DECIMAL = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
 #: Largest spread of a spin-down's or shift trace's temperature [K]: the model takes one oil temperature.
 TEMPERATURE_SPAN_C = 5.0
 #: Largest spread of a file's output or sleeve speed, relative to its mean: the model holds it constant.
@@ -128,6 +134,7 @@ class Measurement:
     columns: dict
     label: str = ""
     text: dict = field(default_factory=dict)
+    origin: str = ""  # how refusals name the file (``--clutch-drag = 'rig.csv'``); its path when empty
 
     @property
     def rows(self) -> int:
@@ -147,7 +154,7 @@ class Measurement:
         return float(np.mean(self.columns[name]))
 
     def refuse(self, message: str) -> MeasurementError:
-        return MeasurementError([("", f"{echo_path(self.path)}: {message}")])
+        return MeasurementError([("", f"{self.origin or echo_path(self.path)}: {message}")])
 
     def check_against(self, transmission) -> None:
         """Refuse what this transmission cannot model: a temperature outside its fluid table's range, a shift
@@ -163,7 +170,9 @@ class Measurement:
             try:
                 transmission.shift_pair(self.text["shift"])
             except ConfigError as error:
-                raise self.refuse(f"column 'shift' = {echo(self.text['shift'])}: {error.problems[0][1]}") from None
+                shown = echo(self.text["shift"])
+                why = error.problems[0][1].removeprefix(f"= {shown}: ")
+                raise self.refuse(f"column 'shift' = {shown}: {why}") from None
 
 
 def read_measurement(path, kind: str, what: str = "", label: str = "") -> Measurement:
@@ -182,15 +191,17 @@ def read_measurement(path, kind: str, what: str = "", label: str = "") -> Measur
 def _read_frame(path: Path, name: str):
     import pandas as pd
 
+    try:
+        info = path.stat()
+    except OSError as error:
+        raise MeasurementError([("", f"{name}: cannot be read ({error.strerror})")]) from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file (a pipe or a device)"
+        raise MeasurementError([("", f"{name}: is {kind}; give a file")])
+    if info.st_size > MAX_MEASUREMENT_BYTES:
+        raise MeasurementError([("", f"{name}: {info.st_size / 1e6:.1f} MB, larger than the "
+                                     f"{MAX_MEASUREMENT_BYTES / 1e6:.0f} MB {_THIN}")])
     if path.suffix.lower() in (".parquet", ".pq"):
-        try:
-            info = path.stat()
-        except OSError as error:
-            raise MeasurementError([("", f"{name}: cannot be read ({error.strerror})")]) from None
-        if not stat.S_ISREG(info.st_mode):
-            raise MeasurementError([("", f"{name}: is not a regular file; give a file")])
-        if info.st_size > MAX_MEASUREMENT_BYTES:
-            raise MeasurementError([("", f"{name}: larger than the {MAX_MEASUREMENT_BYTES / 1e6:.0f} MB a file may have")])
         try:
             return pd.read_parquet(path)
         except Exception as error:  # pyarrow raises its own classes for a file that is not Parquet
@@ -199,9 +210,19 @@ def _read_frame(path: Path, name: str):
     if not text.strip() or all(not line.strip() or line.lstrip().startswith("#") for line in text.splitlines()):
         raise MeasurementError([("", f"{name}: is empty; give a header line and at least one data row")])
     try:
-        return pd.read_csv(io.StringIO(text), comment="#", dtype=str, skipinitialspace=True, keep_default_na=False)
+        # header=None: the header line as written (pandas would rename a repeated column 'x' to 'x.1')
+        raw = pd.read_csv(io.StringIO(text), comment="#", dtype=str, skipinitialspace=True, keep_default_na=False,
+                          header=None)
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as error:
+        ragged = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(error))
+        if ragged:  # pandas counts the file's lines, comments and blank lines included
+            header, line, found = ragged.groups()
+            raise MeasurementError([("", f"{name}: line {line} of the file has {found} values but the header {header} "
+                                         "columns: give one value per column in every row")]) from None
         raise MeasurementError([("", f"{name}: not readable as CSV ({echo(str(error), 120)[1:-1]})")]) from None
+    frame = raw.iloc[1:].reset_index(drop=True)
+    frame.columns = list(raw.iloc[0])
+    return frame
 
 
 def _validated(frame, kind: str, path: Path, name: str, label: str) -> Measurement:
@@ -212,6 +233,14 @@ def _validated(frame, kind: str, path: Path, name: str, label: str) -> Measureme
     def refuse(message):
         return MeasurementError([("", f"{name}: {message}")])
 
+    written = [str(header).strip() for header in frame.columns]
+    for number, header in enumerate(written):
+        if written.index(header) != number:
+            raise refuse(f"column {echo(header)} appears twice (columns {written.index(header) + 1} and {number + 1}): "
+                         "give each column once")
+    if len(written) == 1 and any(mark in written[0] for mark in (";", "\t")):
+        separator = "';'" if ";" in written[0] else "a tab"
+        raise refuse(f"its header is one column {echo(written[0])}: separate the columns with commas, not {separator}")
     for header in headers:
         if header not in wanted:
             problem = _wrong_unit(header, layout, headers)
@@ -228,6 +257,8 @@ def _validated(frame, kind: str, path: Path, name: str, label: str) -> Measureme
     if len(frame) < MIN_ROWS[kind]:
         held = "no data rows" if len(frame) == 0 else f"{len(frame)} data row{'s' if len(frame) != 1 else ''}"
         raise refuse(f"has {held}: a {kind} file needs at least {MIN_ROWS[kind]}")
+    if len(frame) > MAX_ROWS:
+        raise refuse(f"has {len(frame)} data rows, more than the {MAX_ROWS} {_THIN}")
     columns = {}
     for column in layout:
         if column.name not in headers:
@@ -275,20 +306,23 @@ def _validated(frame, kind: str, path: Path, name: str, label: str) -> Measureme
         if spread > CONSTANT_SPEED_SPREAD:
             raise refuse(f"column {speed_name!r} spreads {100 * spread:.3g} % about its mean: must stay within "
                          f"{100 * CONSTANT_SPEED_SPREAD:g} % (the model holds it constant)")
-    return Measurement(kind=kind, path=path, columns=columns, label=label, text=text)
+    return Measurement(kind=kind, path=path, columns=columns, label=label, text=text, origin=name)
 
 
 def _needed(kind: str) -> list[str]:
     return [column.name for column in LAYOUTS[kind] if column.required] + list(TEXT_COLUMNS[kind])
 
 
+#: What a refusal of a too large file advises.
+_THIN = "a measurement file may have: thin the samples (every k-th row) or cut the file; a fit needs hundreds to thousands of rows"
+
+
 def _number(item):
+    """A cell as a float (None if it is not a number as :data:`_DECIMAL` writes one, or a numeric Parquet value)."""
     if isinstance(item, (int, float, np.integer, np.floating)) and not isinstance(item, (bool, np.bool_)):
         return float(item)
-    try:
-        return float(str(item).strip())
-    except ValueError:
-        return None
+    text = str(item).strip()
+    return float(text) if _DECIMAL.fullmatch(text) else None
 
 
 def _wrong_unit(header: str, layout, headers) -> str | None:
