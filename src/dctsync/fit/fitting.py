@@ -316,11 +316,18 @@ def _profile(problem, u_best, best, j, se_u, threshold, loss, k, progress):
 
 
 def _measurements(measurements) -> list[Measurement]:
+    import os
+
+    if isinstance(measurements, Measurement) or _is_pair(measurements):
+        measurements = [measurements]  # one file
+    if isinstance(measurements, (str, bytes, os.PathLike, dict)) or not hasattr(measurements, "__iter__"):
+        raise ValueError(f"measurements = {echo(measurements)}: must be a list of Measurement objects or "
+                         "(kind, path) pairs, for example [('clutch_drag', 'rig.csv')]")
     out = []
     for item in measurements:
         if isinstance(item, Measurement):
             out.append(item)
-        elif isinstance(item, (tuple, list)) and len(item) == 2:
+        elif _is_pair(item):
             kind, path = item
             out.append(read_measurement(path, kind))
         else:
@@ -330,12 +337,24 @@ def _measurements(measurements) -> list[Measurement]:
     return out
 
 
+def _is_pair(item) -> bool:
+    """A ``(kind, path)`` pair: a kind name and a path (a text or path object)."""
+    import os
+
+    return (isinstance(item, (tuple, list)) and len(item) == 2 and isinstance(item[0], str)
+            and isinstance(item[1], (str, os.PathLike)))
+
+
 def _parameters(transmission, parameters, notes: list) -> list[FitParameter]:
     """The checked parameters; a default bound (the schema's) that the transmission's cross-field checks refuse
     is narrowed to the last accepted value between it and the current one, and ``notes`` says so. A bound the
     user gave is refused instead."""
     if isinstance(parameters, (str, FitParameter)):
         parameters = [parameters]
+    if not isinstance(parameters, (dict, list, tuple)) or not all(
+            isinstance(item, (str, FitParameter)) for item in parameters):
+        raise ParameterError([("parameters", f"= {echo(parameters)}: must be field paths ('PATH' or 'PATH=LOW:HIGH'), "
+                                             "FitParameter objects or a dict {path: (low, high) or None}")])
     items = list(parameters.items()) if isinstance(parameters, dict) else [
         (item, None) if isinstance(item, FitParameter) else parse_parameter(item) for item in parameters]
     out = []
@@ -414,7 +433,13 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
 
     from dctsync import _validation as check
     from dctsync.fit.result import FitResult
+    from dctsync.transmission import Transmission
 
+    if not isinstance(transmission, Transmission):
+        raise ValueError(f"transmission = {echo(transmission)}: must be a Transmission (Transmission.from_toml(path) "
+                         "or dctsync.transmission.reference_transmission())")
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress = {echo(progress)}: must be a function of one line of text, or None")
     if loss not in LOSSES:
         raise ValueError(f"loss = {echo(loss)}: must be one of {', '.join(LOSSES)}")
     if intervals not in ("profile", "wald"):

@@ -100,6 +100,11 @@ def parse_parameter(text: str, what: str = "--parameter") -> tuple[str, tuple[fl
     return path, bounds
 
 
+def _named(where: str, path: str, message: str) -> str:
+    """``message``, after the path as written unless ``where`` already is that path (named once, not twice)."""
+    return message if where == path else f"= {echo(path)}: {message}"
+
+
 def fit_parameter(transmission, path: str, bounds=None, what: str = "") -> FitParameter:
     """The checked :class:`FitParameter` for ``path`` in ``transmission`` with ``bounds`` or the schema's range."""
     from dctsync._units import unit_of
@@ -112,24 +117,29 @@ def fit_parameter(transmission, path: str, bounds=None, what: str = "") -> FitPa
         schema_path = path.rsplit(".", 1)[0]
         schema = Transmission.plausible_range(schema_path)
     if Transmission.is_count(schema_path):
-        raise ParameterError([(where, f"= {echo(path)}: a whole number (a count) cannot be fitted by least squares; "
-                                      "fit it by comparing fits at each count, or fit a continuous field")])
+        raise ParameterError([(where, _named(where, path, "a whole number (a count) cannot be fitted by least squares; "
+                                      "fit it by comparing fits at each count, or fit a continuous field"))])
     if schema is None:
-        raise ParameterError([(where, f"= {echo(path)}: names no numeric field with a plausible range in the transmission "
-                                      "schema (dctsync schema lists them; a list item by its place from 0, * for every item)")])
+        raise ParameterError([(where, _named(where, path, "names no numeric field with a plausible range in the transmission "
+                                      "schema (dctsync schema lists them; a list item by its place from 0, * for every item)"))])
     values = [value for _, value in _leaves(transmission.to_dict(), path.split("."), "")]
     if not values or not all(isinstance(value, (int, float)) and not isinstance(value, bool) for value in values):
-        raise ParameterError([(where, f"= {echo(path)}: names no numeric field of this transmission file")])
-    low, high = (float(schema[0]), float(schema[1])) if bounds is None else (float(bounds[0]), float(bounds[1]))
-    if not (math.isfinite(low) and math.isfinite(high)) or not low < high:
-        raise ParameterError([(where, f"bounds {low:g}:{high:g}: LOW must be less than HIGH, both finite")])
-    if low < schema[0] or high > schema[1]:
-        raise ParameterError([(where, f"bounds {low:g}:{high:g}: must lie within the schema's plausible range "
-                                      f"{schema[0]:g} to {schema[1]:g}")])
+        raise ParameterError([(where, _named(where, path, "names no numeric field of this transmission file"))])
+    if bounds is not None and not (isinstance(bounds, (tuple, list)) and len(bounds) == 2 and all(
+            isinstance(end, (int, float)) and not isinstance(end, bool) for end in bounds)):
+        raise ParameterError([(where, f"bounds = {echo(bounds)}: must be a pair of numbers (LOW, HIGH)")])
     extra = Transmission._range_of(schema_path)
     unit = extra.get("unit", "1") if extra else "1"
     unit = "-" if unit == "1" else unit
     unit = unit if unit != "-" else (unit_of(path.rsplit(".", 1)[-1]) or "-")
+    shown = "" if unit == "-" else f" {unit}"
+    low, high = (float(schema[0]), float(schema[1])) if bounds is None else (float(bounds[0]), float(bounds[1]))
+    if not (math.isfinite(low) and math.isfinite(high)) or not low < high:
+        raise ParameterError([(where, f"bounds {low:g}:{high:g}: LOW must be less than HIGH, both finite, within "
+                                      f"{schema[0]:g} to {schema[1]:g}{shown}")])
+    if low < schema[0] or high > schema[1]:
+        raise ParameterError([(where, f"bounds {low:g}:{high:g}: must lie within the schema's plausible range "
+                                      f"{schema[0]:g} to {schema[1]:g}{shown}")])
     if extra.get("exclusiveMinimum") is not None and low <= schema[0]:
         low = schema[0] + 1e-9 * (schema[1] - schema[0])  # an open end: the bound itself is not allowed
     if extra.get("exclusiveMaximum") is not None and high >= schema[1]:

@@ -197,9 +197,18 @@ class FitResult:
         return json.dumps(json_ready(self.to_dict()), indent=2, allow_nan=False)
 
     def save(self, path) -> None:
-        """Write :meth:`to_json` to ``path``, whole or not at all."""
-        from dctsync import _files
+        """Write :meth:`to_json` to ``path``, whole or not at all; never over a measurement file the fit read."""
+        from pathlib import Path
 
+        from dctsync import _files
+        from dctsync._config import ConfigError, echo_path
+
+        path = Path(path)
+        if path.is_dir():
+            raise ConfigError([("path", f"= {echo_path(path)}: is a folder; give a file name (fit.json)")])
+        for m in self.measurements:
+            if path.exists() and m.path.exists() and path.samefile(m.path):
+                raise ConfigError([("path", f"= {echo_path(path)}: is the {m.kind} file this fit read; choose another name")])
         _files.write_text(path, self.to_json() + "\n")
 
     def summary_lines(self) -> list[str]:
