@@ -101,3 +101,152 @@ def test_an_input_file_is_never_overwritten_and_a_full_folder_needs_force(capsys
 def test_no_measurement_file_is_refused(capsys):
     code, _, stderr = run_cli(capsys, "fit", "--parameter", "clutches.odd.clearance_mm")
     assert code == 2 and "no measurement file" in stderr
+
+
+CLUTCH = "slip_speed_rpm,temperature_c,drag_torque_nm,pack\n" + "".join(
+    f"{slip},40,{0.5 + slip / 2000:.3f},odd\n" for slip in (100, 300, 500, 800, 1200, 1600))
+SPIN = ("time_s,target_speed_rpm,output_speed_rpm,temperature_c,shift\n"
+        + "".join(f"{0.1 * k:g},{2500 - 50 * k},1500,40,4-3\n" for k in range(8)))
+GOOD = ["--parameter", "clutches.odd.clearance_mm=0.05:0.5"]
+
+
+def _parquet(frame_columns):
+    def write(path):
+        import pandas as pd
+
+        pd.DataFrame(frame_columns).to_parquet(path)
+    return write
+
+
+# (name, files to make in the folder, arguments after 'fit', what the one line must hold); --out is the folder's 'out'
+REFUSED = [
+    ("missing column", {"rig.csv": "\n".join(line.rsplit(",", 2)[0] + "," + line.rsplit(",", 1)[1]
+                                             for line in CLUTCH.splitlines())}, GOOD + ["--clutch-drag", "rig.csv"],
+     "has no column 'drag_torque_nm'"),
+    ("header shorter than rows", {"rig.csv": CLUTCH.replace(",drag_torque_nm", "")}, GOOD + ["--clutch-drag", "rig.csv"],
+     "line 2 of the file has 4 values but the header 3 columns: give one value per column in every row"),
+    ("speed_rad_s", {"rig.csv": CLUTCH.replace("slip_speed_rpm", "speed_rad_s")}, GOOD + ["--clutch-drag", "rig.csv"],
+     "column 'speed_rad_s' is in rad/s"),
+    ("temperature_f", {"rig.csv": CLUTCH.replace("temperature_c", "temperature_f")}, GOOD + ["--clutch-drag", "rig.csv"],
+     "column 'temperature_f' is in a unit dctsync does not know"),
+    ("nan", {"rig.csv": CLUTCH.replace("300,40", "300,nan")}, GOOD + ["--clutch-drag", "rig.csv"],
+     "column 'temperature_c' row 2 = 'nan': must be a finite number between -60 and 250 °C"),
+    ("inf", {"rig.csv": CLUTCH.replace("300,40", "300,inf")}, GOOD + ["--clutch-drag", "rig.csv"], "row 2 = 'inf'"),
+    ("text", {"rig.csv": CLUTCH.replace("300,40", "300,warm")}, GOOD + ["--clutch-drag", "rig.csv"], "row 2 = 'warm'"),
+    ("empty", {"rig.csv": ""}, GOOD + ["--clutch-drag", "rig.csv"], "is empty"),
+    ("header only", {"rig.csv": CLUTCH.split("\n")[0] + "\n"}, GOOD + ["--clutch-drag", "rig.csv"], "has no data rows"),
+    ("repeated time", {"s.csv": SPIN.replace("0.3,2350", "0.2,2350")}, GOOD + ["--spin-down", "s.csv"],
+     "column 'time_s' row 4 = 0.2: must be later than row 3"),
+    ("time back", {"s.csv": SPIN.replace("0.3,2350", "0.15,2350")}, GOOD + ["--spin-down", "s.csv"], "row 4 = 0.15"),
+    ("negative flow", {"rig.csv": CLUTCH.replace("pack\n", "pack,supply_flow_l_min\n").replace("odd\n", "odd,0.3\n")
+                       .replace("0.650,odd,0.3", "0.650,odd,-0.3")}, GOOD + ["--clutch-drag", "rig.csv"],
+     "column 'supply_flow_l_min' row 2 = -0.3: must be between 0 and 50 L/min"),
+    ("duplicated column", {"rig.csv": CLUTCH.replace("pack\n", "pack,temperature_c\n").replace("odd\n", "odd,80\n")},
+     GOOD + ["--clutch-drag", "rig.csv"], "column 'temperature_c' appears twice"),
+    ("underscore number", {"rig.csv": CLUTCH.replace("300,40", "300,4_0")}, GOOD + ["--clutch-drag", "rig.csv"], "= '4_0'"),
+    ("binary", {"rig.csv": bytes(range(256)) * 8}, GOOD + ["--clutch-drag", "rig.csv"], "not UTF-8 text"),
+    ("folder", {"rig.csv": None}, GOOD + ["--clutch-drag", "rig.csv"], "is a folder; give a file"),
+    ("parquet text dtype", {"rig.parquet": _parquet({"slip_speed_rpm": ["a", "b", "c"], "temperature_c": [40.0] * 3,
+                                                      "drag_torque_nm": [1.0] * 3, "pack": ["odd"] * 3})},
+     GOOD + ["--clutch-drag", "rig.parquet"], "column 'slip_speed_rpm' row 1 = 'a'"),
+    ("parquet bool dtype", {"rig.parquet": _parquet({"slip_speed_rpm": [True, False, True], "temperature_c": [40.0] * 3,
+                                                      "drag_torque_nm": [1.0] * 3, "pack": ["odd"] * 3})},
+     GOOD + ["--clutch-drag", "rig.parquet"], "row 1 = 'True'"),
+    ("unknown path", {"rig.csv": CLUTCH}, ["--parameter", "clutches.odd.nonsense_mm", "--clutch-drag", "rig.csv"],
+     "clutches.odd.nonsense_mm: names no numeric field"),
+    ("count", {"rig.csv": CLUTCH}, ["--parameter", "clutches.odd.n_interfaces", "--clutch-drag", "rig.csv"],
+     "clutches.odd.n_interfaces: a whole number (a count) cannot be fitted"),
+    ("low above high", {"rig.csv": CLUTCH}, ["--parameter", "clutches.odd.clearance_mm=0.5:0.1", "--clutch-drag", "rig.csv"],
+     "bounds 0.5:0.1: LOW must be less than HIGH, both finite, within 0.01 to 2 mm"),
+    ("outside the schema", {"rig.csv": CLUTCH}, ["--parameter", "clutches.odd.clearance_mm=0.05:5", "--clutch-drag", "rig.csv"],
+     "bounds 0.05:5: must lie within the schema's plausible range 0.01 to 2 mm"),
+    ("no high", {"rig.csv": CLUTCH}, ["--parameter", "clutches.odd.clearance_mm=1:", "--clutch-drag", "rig.csv"],
+     "LOW and HIGH must be numbers"),
+    ("text bounds", {"rig.csv": CLUTCH}, ["--parameter", "clutches.odd.clearance_mm=a:b", "--clutch-drag", "rig.csv"],
+     "LOW and HIGH must be numbers"),
+    ("star matches nothing", {"rig.csv": CLUTCH}, ["--parameter", "gears.*.synchroniser.nothing", "--clutch-drag", "rig.csv"],
+     "gears.*.synchroniser.nothing: names no numeric field"),
+    ("starts 0", {"rig.csv": CLUTCH}, GOOD + ["--starts", "0", "--clutch-drag", "rig.csv"], "starts = 0: must be between 1 and 64"),
+    ("starts 10^6", {"rig.csv": CLUTCH}, GOOD + ["--starts", "1000000", "--clutch-drag", "rig.csv"],
+     "starts = 1000000: must be between 1 and 64"),
+]
+
+
+@pytest.mark.parametrize("files, arguments, expected", [case[1:] for case in REFUSED], ids=[case[0] for case in REFUSED])
+def test_every_bad_input_gives_exit_2_one_line_and_writes_nothing(capsys, tmp_path, monkeypatch, files, arguments, expected):
+    for name, content in files.items():
+        path = tmp_path / name
+        if content is None:
+            path.mkdir()
+        elif callable(content):
+            content(path)
+        else:
+            (path.write_bytes if isinstance(content, bytes) else path.write_text)(content)
+    before = sorted(tmp_path.rglob("*"))
+    monkeypatch.chdir(tmp_path)
+    code, stdout, stderr = run_cli(capsys, "fit", *arguments, "--out", "out")
+    assert code == 2 and stdout == "" and stderr.count("\n") == 1 and len(stderr) < 400, stderr
+    assert expected in stderr, stderr
+    assert sorted(tmp_path.rglob("*")) == before  # no out folder, no temporary file
+
+
+def test_an_out_below_a_file_is_refused_before_the_fit(capsys, tmp_path):
+    (tmp_path / "notes").write_text("mine")
+    code, stdout, stderr = run_cli(capsys, *fit_args(tmp_path / "notes" / "out"))
+    assert code == 2 and stdout == "" and stderr.count("\n") == 1 and "is a file, not a folder" in stderr, stderr
+    assert (tmp_path / "notes").read_text() == "mine"
+
+
+@pytest.mark.parametrize("files, arguments, expected", [case[1:] for case in REFUSED], ids=[case[0] for case in REFUSED])
+def test_the_api_refuses_the_same_input_with_the_same_words(capsys, tmp_path, monkeypatch, reference, files, arguments,
+                                                            expected):
+    from dctsync.fit import fit
+
+    test_every_bad_input_gives_exit_2_one_line_and_writes_nothing(capsys, tmp_path, monkeypatch, files, arguments, expected)
+    code, _, line = run_cli(capsys, "fit", *arguments, "--out", "out")
+    kinds = {"--clutch-drag": "clutch_drag", "--spin-down": "spin_down"}
+    options = dict(zip(arguments[::2], arguments[1::2]))
+    parameters = [value for option, value in zip(arguments[::2], arguments[1::2]) if option == "--parameter"]
+    measurements = [(kinds[option], path) for option, path in options.items() if option in kinds]
+    with pytest.raises(ValueError) as error:
+        fit(reference, parameters, measurements, starts=int(options.get("--starts", 1)), intervals="wald")
+    words = line.removeprefix("error: ").strip()
+    for option in kinds:
+        words = words.replace(f"{option} = ", "")
+    assert str(error.value) == words
+
+
+@pytest.mark.parametrize("change, expected", [
+    ({"transmission": None}, "transmission = None: must be a Transmission"),
+    ({"parameters": None}, "parameters = None: must be field paths"),
+    ({"parameters": [3]}, "parameters = [3]: must be field paths"),
+    ({"parameters": {"clutches.odd.clearance_mm": (0.1,)}}, "clutches.odd.clearance_mm: bounds = (0.1,): must be a pair of numbers"),
+    ({"parameters": {"clutches.odd.clearance_mm": "a"}}, "bounds = 'a': must be a pair of numbers"),
+    ({"measurements": None}, "measurements = None: must be a list of Measurement objects or (kind, path) pairs"),
+    ({"measurements": "rig.csv"}, "measurements = 'rig.csv': must be a list"),
+    ({"measurements": [("clutch_drag", None)]}, "must be a Measurement or a (kind, path) pair"),
+    ({"progress": 3}, "progress = 3: must be a function"),
+])
+def test_the_api_refuses_arguments_of_the_wrong_kind_with_a_value_error(reference, change, expected):
+    from dctsync.fit import fit
+
+    arguments = {"transmission": reference, "parameters": ["clutches.odd.clearance_mm=0.05:0.5"],
+                 "measurements": [("clutch_drag", EXAMPLE / "clutch_drag.csv")], "starts": 1, "intervals": "wald", **change}
+    with pytest.raises(ValueError) as error:
+        fit(**arguments)
+    assert expected in str(error.value) and "\n" not in str(error.value)
+
+
+def test_save_never_writes_over_a_measurement_file_the_fit_read(reference, tmp_path):
+    from dctsync.fit import fit
+
+    data = tmp_path / "rig.csv"
+    data.write_bytes((EXAMPLE / "clutch_drag.csv").read_bytes())
+    result = fit(reference, ["clutches.odd.clearance_mm=0.05:0.5"], [("clutch_drag", data)], starts=1, intervals="wald")
+    with pytest.raises(ValueError, match="is the clutch_drag file this fit read; choose another name"):
+        result.save(data)
+    with pytest.raises(ValueError, match="is a folder"):
+        result.save(tmp_path)
+    assert data.read_bytes() == (EXAMPLE / "clutch_drag.csv").read_bytes()
+    result.save(tmp_path / "fit.json")
+    assert json.loads((tmp_path / "fit.json").read_text())["fit_json_version"] == 1

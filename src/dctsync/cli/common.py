@@ -126,6 +126,9 @@ def _check_out_folder(out: Optional[Path], force: bool, inputs, names, what: str
         return
     if out.exists() and not out.is_dir():
         raise BadInput(f"--out = {echo_path(out)}: is a file; give a folder")
+    above = next((parent for parent in out.parents if parent.exists()), None)
+    if not out.exists() and above is not None and not above.is_dir():
+        raise BadInput(f"--out = {echo_path(out)}: {echo_path(above)} is a file, not a folder; give a folder")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise BadInput(f"--out = {echo_path(out)}: is not empty; choose a new or empty folder (or --force to overwrite its {what})")
     for option, path in inputs:
