@@ -250,3 +250,67 @@ def test_save_never_writes_over_a_measurement_file_the_fit_read(reference, tmp_p
     assert data.read_bytes() == (EXAMPLE / "clutch_drag.csv").read_bytes()
     result.save(tmp_path / "fit.json")
     assert json.loads((tmp_path / "fit.json").read_text())["fit_json_version"] == 1
+
+
+def _tampered(change):
+    def apply(data):
+        p = data["parameters"]
+        {"parameters missing": lambda: data.pop("parameters"),
+         "no parameter": lambda: data.update(parameters=[], covariance_scaled=[]),
+         "a path missing": lambda: p[0].pop("path"),
+         "value NaN": lambda: p[0].update(value=float("nan")),
+         "value changed": lambda: p[0].update(value=p[0]["value"] * 1.5),
+         "bounds reversed": lambda: p[0].update(bounds=p[0]["bounds"][::-1]),
+         "covariance NaN": lambda: data["covariance_scaled"][0].__setitem__(0, float("nan")),
+         "covariance not symmetric": lambda: data["covariance_scaled"][0].__setitem__(1, 1e-3),
+         "covariance not positive": lambda: data.update(covariance_scaled=[[1e-6, 1e-3], [1e-3, 1e-6]]),
+         "covariance of another size": lambda: data.update(covariance_scaled=[[1e-6]]),
+         "another transmission": lambda: data.update(transmission_name="My DCT"),
+         "a field it has not": lambda: p[0].update(path="gears.9.synchroniser.cone_friction"),
+         "a count": lambda: p[0].update(path="clutches.odd.n_interfaces"),
+         }[change]()
+    return apply
+
+
+@pytest.fixture(scope="module")
+def a_fit(tmp_path_factory):
+    """A fit.json and its fitted transmission (the fast options: one start, Wald intervals)."""
+    from dctsync import cli
+
+    out = tmp_path_factory.mktemp("fit") / "out"
+    with pytest.raises(SystemExit) as stop:
+        cli.main([str(a) for a in fit_args(out)])
+    assert stop.value.code == 0
+    return out
+
+
+@pytest.mark.parametrize("change, expected", [
+    ("parameters missing", "its parameters are missing"), ("no parameter", "its parameters are missing"),
+    ("a path missing", "parameters[0] has no 'path'"), ("value NaN", "parameters[0].value = nan: must be a finite number"),
+    ("value changed", "value 0.18"), ("bounds reversed", "must be LOW < HIGH"),
+    ("covariance NaN", "covariance_scaled must be a finite 2 x 2 matrix"),
+    ("covariance not symmetric", "covariance_scaled is not symmetric"),
+    ("covariance not positive", "covariance_scaled is not positive semi-definite (eigenvalue -0.000999)"),
+    ("covariance of another size", "covariance_scaled must be a finite 2 x 2 matrix"),
+    ("another transmission", "is a fit of the transmission 'My DCT', not of 'dctsync reference DCT"),
+    ("a field it has not", "fits 'gears.9.synchroniser.cone_friction', which this transmission cannot take"),
+    ("a count", "fits 'clutches.odd.n_interfaces', which this transmission cannot take (a whole number"),
+])
+def test_shift_refuses_a_tampered_fit_json_or_one_of_another_transmission(capsys, tmp_path, a_fit, change, expected):
+    from dctsync.fit.propagation import check_against, engagement_interval, read_fit
+    from dctsync.transmission import Transmission
+
+    data = json.loads((a_fit / "fit.json").read_text())
+    _tampered(change)(data)
+    path = tmp_path / "fit.json"
+    path.write_text(json.dumps(data))
+    code, stdout, stderr = run_cli(capsys, "shift", "4-3", "--transmission", a_fit / "fitted_transmission.toml",
+                                   "--fit", path, "--fit-samples", "5")
+    assert code == 2 and stdout == "" and stderr.count("\n") == 1 and stderr.startswith("error: --fit = "), stderr
+    assert expected in stderr, stderr
+    transmission = Transmission.from_toml(a_fit / "fitted_transmission.toml")
+    with pytest.raises(ValueError) as error:  # the API: the same words
+        record = read_fit(path)
+        check_against(record, transmission)
+        engagement_interval(transmission, record, "4-3", 40.0, 1500.0, samples=5)
+    assert expected in str(error.value)

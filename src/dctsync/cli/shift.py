@@ -139,16 +139,14 @@ def _fit_record(fit_file: Optional[Path], samples: int, trans: Transmission):
     if fit_file is None:
         return None
     from dctsync.fit.parameters import FitParameter
-    from dctsync.fit.propagation import MAX_SAMPLES, read_fit
+    from dctsync.fit.propagation import MAX_SAMPLES, check_against, read_fit
 
     if not 1 <= samples <= MAX_SAMPLES:
         raise BadInput(f"--fit-samples = {samples}: must be between 1 and {MAX_SAMPLES}")
     record = read_fit(fit_file)
+    check_against(record, trans)
     for q, value in zip(record["parameters"], record["values"]):
-        try:
-            current = FitParameter.current_value(q, trans)
-        except (KeyError, IndexError, ZeroDivisionError, TypeError):
-            raise BadInput(f"--fit = {echo_path(fit_file)}: fits {q.path}, which the --transmission file does not have") from None
+        current = FitParameter.current_value(q, trans)
         if abs(current - value) > 1e-9 * max(abs(value), 1e-12):
             errors.print(f"shift: --fit: the --transmission file has {q.path} = {current:.6g}, the fit {value:.6g}: the "
                          "interval is drawn about the fit's values (give the fitted_transmission.toml the fit wrote)",

@@ -36,26 +36,99 @@ class FitFileError(ConfigError):
 
 
 def read_fit(path, what: str = "--fit") -> dict:
-    """The parameters and scaled covariance of a fit.json, checked."""
+    """The parameters and scaled covariance of a fit.json, checked: each parameter's path, unit, bounds, scale and
+    values consistent with one another, the covariance a finite, symmetric, positive semi-definite p x p matrix
+    (semi: a field without effect on the data has variance 0). One :class:`FitFileError` line otherwise."""
     name = f"{what} = {echo_path(path)}" if what else echo_path(path)
+
+    def refuse(message):
+        return FitFileError([("", f"{name}: {message}")])
+
     text = read_text_file(Path(path), FitFileError, name, 50 * 1024 * 1024)
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_constant=lambda constant: math.nan)  # NaN, Infinity: refused below, by field
     except ValueError as error:
-        raise FitFileError([("", f"{name}: not valid JSON ({echo(str(error), 100)[1:-1]})")]) from None
+        raise refuse(f"not valid JSON ({echo(str(error), 100)[1:-1]})") from None
     if not isinstance(data, dict) or data.get("fit_json_version") != FIT_JSON_VERSION:
-        raise FitFileError([("", f"{name}: not a fit.json of dctsync fit (fit_json_version {FIT_JSON_VERSION})")])
+        raise refuse(f"not a fit.json of dctsync fit (fit_json_version {FIT_JSON_VERSION})")
+    items = data.get("parameters")
+    if not isinstance(items, list) or not items or not all(isinstance(item, dict) for item in items):
+        raise refuse("its parameters are missing: a fit.json lists at least one fitted parameter")
+    parameters, scaled, values = [], [], []
+    for number, item in enumerate(items):
+        where = f"parameters[{number}]"
+        for key in ("path", "unit", "bounds", "scale", "scaled_value", "value"):
+            if key not in item:
+                raise refuse(f"{where} has no {key!r}: each parameter needs path, unit, bounds, scale, scaled_value and value")
+        for key in ("path", "unit", "scale"):
+            if not isinstance(item[key], str):
+                raise refuse(f"{where}.{key} = {echo(item[key])}: must be a text")
+        bounds = item["bounds"]
+        try:
+            if not isinstance(bounds, list) or len(bounds) != 2:
+                raise ValueError(bounds)
+            low, high = _finite(bounds[0]), _finite(bounds[1])
+        except ValueError:
+            raise refuse(f"{where}.bounds = {echo(bounds)}: must be two finite numbers [LOW, HIGH]") from None
+        for key in ("scaled_value", "value"):
+            try:
+                _finite(item[key])
+            except ValueError:
+                raise refuse(f"{where}.{key} = {echo(item[key])}: must be a finite number") from None
+        q = FitParameter(path=item["path"], low=low, high=high, unit=item["unit"], scale=item["scale"])
+        u, value = float(item["scaled_value"]), float(item["value"])
+        if q.scale not in ("log", "linear") or not q.low < q.high or (q.scale == "log" and q.low <= 0.0):
+            raise refuse(f"{where} ({echo(q.path)}): bounds {q.low:g}:{q.high:g} and scale {echo(q.scale)} must be LOW < HIGH "
+                         "and log (with LOW > 0) or linear")
+        if not 0.0 <= u <= 1.0 or not math.isclose(q.from_scaled(u), value, rel_tol=1e-6, abs_tol=1e-12 * (q.high - q.low)):
+            raise refuse(f"{where} ({echo(q.path)}): value {value:g} and scaled_value {u:g} disagree (scaled_value "
+                         "must lie in 0 to 1 and give the value through the bounds): the file was changed")
+        if q.path in [other.path for other in parameters]:
+            raise refuse(f"{where}: {echo(q.path)} is listed twice")
+        parameters.append(q)
+        scaled.append(u)
+        values.append(value)
+    size = len(parameters)
     try:
-        parameters = [FitParameter(path=p["path"], low=float(p["bounds"][0]), high=float(p["bounds"][1]), unit=p["unit"],
-                                   scale=p["scale"]) for p in data["parameters"]]
-        scaled = np.array([float(p["scaled_value"]) for p in data["parameters"]])
         covariance = np.array(data["covariance_scaled"], dtype=float)
-    except (KeyError, TypeError, ValueError, IndexError):
-        raise FitFileError([("", f"{name}: its parameters or covariance_scaled are incomplete")]) from None
-    if covariance.shape != (len(parameters), len(parameters)) or not np.isfinite(covariance).all():
-        raise FitFileError([("", f"{name}: covariance_scaled must be a finite {len(parameters)} x {len(parameters)} matrix")])
-    return {"parameters": parameters, "scaled": scaled, "covariance_scaled": covariance,
-            "values": [float(p["value"]) for p in data["parameters"]], "path": str(path)}
+    except (KeyError, TypeError, ValueError):
+        raise refuse(f"covariance_scaled must be a {size} x {size} matrix of numbers") from None
+    if covariance.shape != (size, size) or not np.isfinite(covariance).all():
+        raise refuse(f"covariance_scaled must be a finite {size} x {size} matrix (one row per parameter)")
+    largest = float(np.max(np.abs(covariance))) if covariance.size else 0.0
+    if not np.allclose(covariance, covariance.T, rtol=0.0, atol=1e-9 * largest):
+        raise refuse("covariance_scaled is not symmetric: a covariance matrix is")
+    lowest = float(np.linalg.eigvalsh(covariance).min())
+    if lowest < -1e-9 * largest or np.any(np.diag(covariance) < 0.0):
+        raise refuse(f"covariance_scaled is not positive semi-definite (eigenvalue {lowest:.3g}): no covariance "
+                     "matrix has a negative variance in any direction")
+    named = data.get("transmission_name")
+    return {"parameters": parameters, "scaled": np.array(scaled), "covariance_scaled": covariance, "values": values,
+            "path": str(path), "transmission_name": named if isinstance(named, str) else None, "name": name}
+
+
+def _finite(value) -> float:
+    """A JSON number as a finite float; ValueError for anything else (a text, a boolean, NaN)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(value)
+    return float(value)
+
+
+def check_against(fit_record: dict, transmission) -> None:
+    """Refuse a fit of another transmission (another name) or of a field ``transmission`` does not have."""
+    from dctsync.fit.parameters import ParameterError, fit_parameter
+
+    name = fit_record.get("name") or echo_path(fit_record["path"])
+    fitted = fit_record.get("transmission_name")
+    if fitted is not None and fitted != transmission.name:
+        raise FitFileError([("", f"{name}: is a fit of the transmission {echo(fitted)}, not of {echo(transmission.name)}: "
+                                 "give the transmission it was fitted to (its fitted_transmission.toml)")])
+    for q in fit_record["parameters"]:
+        try:
+            fit_parameter(transmission, q.path, (q.low, q.high))
+        except ParameterError as error:
+            raise FitFileError([("", f"{name}: fits {echo(q.path)}, which this transmission cannot take "
+                                     f"({error.problems[0][1]})")]) from None
 
 
 def sample_parameters(fit_record: dict, samples: int, seed: int = 0):
@@ -97,6 +170,7 @@ def engagement_interval(transmission, fit_record: dict, shift: str, temperature_
     if not 1 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples = {samples}: must be between 1 and {MAX_SAMPLES}")
     engaged, target = transmission.shift_pair(shift)
+    check_against(fit_record, transmission)
     values, rejected = sample_parameters(fit_record, samples, seed)
     sleeve_speed = float(output_speed_rpm) * RPM
     paths = [q.path for q in fit_record["parameters"]]
@@ -152,4 +226,4 @@ def engagement_interval(transmission, fit_record: dict, shift: str, temperature_
     return out
 
 
-__all__ = ["read_fit", "sample_parameters", "engagement_interval", "DEFAULT_SAMPLES", "FitFileError"]
+__all__ = ["read_fit", "check_against", "sample_parameters", "engagement_interval", "DEFAULT_SAMPLES", "FitFileError"]
