@@ -138,6 +138,12 @@ def test_repeated_columns_numbers_python_would_take_and_other_separators_are_ref
     assert expected in refusal(tmp_path, text)
 
 
+def test_unnamed_trailing_columns_of_a_spreadsheet_are_ignored(tmp_path):
+    path = tmp_path / "rig.csv"
+    path.write_text(CLUTCH.replace("\n", ",,\n"), encoding="utf-8")
+    assert list(read_measurement(path, "clutch_drag").columns["slip_speed_rpm"]) == [100.0, 500.0, 1000.0]
+
+
 def test_a_number_as_a_file_writes_it_still_reads(tmp_path):
     path = tmp_path / "rig.csv"
     path.write_text(CLUTCH.replace("100,40,1.5", "+1e2,40.,.15e1").replace("500,40,2.5", "500, -0.0e0,2.5"), encoding="utf-8")

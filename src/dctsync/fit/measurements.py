@@ -235,7 +235,7 @@ def _validated(frame, kind: str, path: Path, name: str, label: str) -> Measureme
 
     written = [str(header).strip() for header in frame.columns]
     for number, header in enumerate(written):
-        if written.index(header) != number:
+        if header and written.index(header) != number:  # unnamed columns (a spreadsheet's trailing commas) are ignored
             raise refuse(f"column {echo(header)} appears twice (columns {written.index(header) + 1} and {number + 1}): "
                          "give each column once")
     if len(written) == 1 and any(mark in written[0] for mark in (";", "\t")):
