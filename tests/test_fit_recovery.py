@@ -93,7 +93,27 @@ def test_clearance_and_oil_viscosity_from_one_drag_curve_are_reported_as_not_ide
                  [clutch_curve(reference, temperatures=(40.0,), points=40, torque=noisy)], starts=1, intervals="wald")
     pair = [w for w in result.warnings if "not separately identifiable" in w]
     assert len(pair) == 1 and "clutches.odd.clearance_mm and fluid.dynamic_viscosity_pa_s.1" in pair[0]
-    assert abs(result.correlation().iloc[0, 1]) >= CORRELATION_LIMIT
+    # drag ~ viscosity / clearance: a larger clearance is matched by a larger viscosity (docs/fit.md: +0.999)
+    assert result.correlation().iloc[0, 1] > 0.995
+
+
+def test_a_direction_no_pair_shows_is_named_by_the_eigenvalue_and_a_blind_field_by_its_zero_column():
+    from dctsync.fit.fitting import SINGULAR_LIMIT, identifiability_warnings
+
+    # three fields, the third acting as the sum of the first two: no pair correlates near 1 (0.71 each with
+    # the third), but J^T J is singular along (1, 1, -1); a fourth column of zeros is a field the data do not see
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=50), rng.normal(size=50)
+    b -= a * (a @ b) / (a @ a)
+    J = np.column_stack([a, b, a + b, np.zeros(50)])
+    names = ["x", "y", "z", "blind"]
+    live = J[:, :3] / np.linalg.norm(J[:, :3], axis=0)
+    assert np.linalg.eigvalsh(live.T @ live).min() < SINGULAR_LIMIT
+    warnings = identifiability_warnings(J, names, np.eye(4))  # correlations below the limit: only the eigenvalue sees it
+    singular = [w for w in warnings if "near singular" in w]
+    assert len(singular) == 1 and singular[0].startswith("z and "), warnings
+    assert "blind has no effect on these data" in " ".join(warnings)
+    assert identifiability_warnings(J[:, :2], names[:2], np.eye(2)) == []  # two independent fields: nothing to say
 
 
 def test_clearance_and_flow_from_three_temperatures_are_told_apart(reference):
