@@ -314,3 +314,15 @@ def test_shift_refuses_a_tampered_fit_json_or_one_of_another_transmission(capsys
         check_against(record, transmission)
         engagement_interval(transmission, record, "4-3", 40.0, 1500.0, samples=5)
     assert expected in str(error.value)
+
+
+def test_the_bundled_example_is_what_its_generator_writes(tmp_path):
+    # docs/fit.md: "python examples/fit_synthetic_data.py (seed 23; the same bytes every time)"; a change of the
+    # model's predictions must regenerate the bundled files (the review found spin_down.csv 0.17 rpm off)
+    import runpy
+
+    generator = runpy.run_path(str(Path(__file__).resolve().parents[1] / "examples" / "fit_synthetic_data.py"))
+    written = generator["main"](tmp_path)
+    assert sorted(Path(path).name for path in written.values()) == sorted(path.name for path in EXAMPLE.glob("*.csv"))
+    for path in written.values():
+        assert Path(path).read_bytes() == (EXAMPLE / Path(path).name).read_bytes(), Path(path).name

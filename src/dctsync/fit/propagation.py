@@ -1,6 +1,7 @@
 """A fit's uncertainty carried into an engagement: the spread of the engagement time over the fitted covariance.
 
-:func:`read_fit` reads fit.json (:meth:`dctsync.fit.result.FitResult.save`); :func:`sample_parameters` draws
+:func:`read_fit` reads fit.json (:meth:`dctsync.fit.result.FitResult.save`) and refuses one that is inconsistent or
+tampered with; :func:`check_against` refuses a fit of another transmission or of a field it cannot take; :func:`sample_parameters` draws
 parameter vectors from the fit's normal approximation in the scaled coordinates it was fitted in (where the
 Jacobian's covariance is computed), keeping only draws inside the fit's bounds (a rejection, counted and
 reported, never a clamp); :func:`engagement_interval` runs one engagement per draw through the batch kernel
