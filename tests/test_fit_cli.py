@@ -326,3 +326,21 @@ def test_the_bundled_example_is_what_its_generator_writes(tmp_path):
     assert sorted(Path(path).name for path in written.values()) == sorted(path.name for path in EXAMPLE.glob("*.csv"))
     for path in written.values():
         assert Path(path).read_bytes() == (EXAMPLE / Path(path).name).read_bytes(), Path(path).name
+
+
+def test_a_field_the_data_do_not_see_is_shown_undefined_and_its_fit_not_sampled(capsys, tmp_path):
+    import pandas as pd
+
+    data = pd.read_csv(EXAMPLE / "clutch_drag.csv", comment="#")
+    data["supply_flow_l_min"] = 0.3  # measured: the cooling strategy's flow then has no effect
+    data.to_csv(tmp_path / "rig.csv", index=False)
+    out = tmp_path / "out"
+    code, stdout, stderr = run_cli(capsys, "fit", "--parameter", "clutches.odd.clearance_mm=0.05:0.5", "--parameter",
+                                   "clutches.odd.cooling.open_flow_l_min=0:2", "--clutch-drag", tmp_path / "rig.csv",
+                                   *FAST, "--out", out, width=200)
+    assert code == 0, stderr
+    assert "nan" not in stdout.lower() and "inf" not in stdout.replace("information", "")
+    assert "undefined" in stdout and "0 to 2" in stdout
+    code, stdout, stderr = run_cli(capsys, "shift", "4-3", "--transmission", out / "fitted_transmission.toml",
+                                   "--fit", out / "fit.json")
+    assert code == 2 and "('clutches.odd.cooling.open_flow_l_min') has no standard error" in stderr, stderr

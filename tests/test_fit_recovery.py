@@ -135,6 +135,13 @@ def test_a_field_the_data_do_not_see_is_named(reference):
     result = fit(reference, BOUNDS, [clutch_curve(reference, torque=clean + 0.01 * np.sin(np.arange(40)), flows=flows)],
                  starts=1, intervals="wald")
     assert "clutches.odd.cooling.open_flow_l_min has no effect on these data" in " ".join(result.warnings)
+    # and it is not reported as known exactly: no standard error, an interval of the whole bounds (it was 0 and
+    # a zero-width interval, the pseudo-inverse's variance of an unseen direction)
+    table = result.table().set_index("parameter")
+    assert np.isnan(table.loc["clutches.odd.cooling.open_flow_l_min", "standard_error"])
+    assert tuple(result.intervals[1]) == BOUNDS["clutches.odd.cooling.open_flow_l_min"]
+    assert "open_flow_l_min: both ends of the 95 % interval reach the bounds" in " ".join(result.warnings)
+    assert np.isfinite(table.loc["clutches.odd.clearance_mm", "standard_error"])
 
 
 def test_a_count_is_refused_with_a_clear_message(reference):

@@ -117,13 +117,20 @@ def _figure_names(given) -> dict:
     return names
 
 
+def _shown(value: float, pattern: str) -> str:
+    """``value`` by ``pattern``, or "undefined" (a field the data do not see has no finite error or correlation)."""
+    import math
+
+    return pattern.format(value) if math.isfinite(value) else "undefined"
+
+
 def _print_fit(result) -> None:
     table = _table(f"Fitted to {result.n_points} measured values ({result.loss} loss, {result.starts} starts, "
                    f"{result.interval_method} intervals)")
     for column in ("parameter", "value [unit]", "± standard error [unit]", "95 % interval [unit]", "unit"):
         table.add_column(column, justify="left" if column in ("parameter", "unit") else "right")
     for row in result.table().itertuples():
-        table.add_row(row.parameter, f"{row.value:.5g}", f"{row.standard_error:.3g}",
+        table.add_row(row.parameter, f"{row.value:.5g}", _shown(row.standard_error, "{:.3g}"),
                       f"{row.interval_low_95:.5g} to {row.interval_high_95:.5g}", row.unit)
     console.print(table)
     correlation = result.correlation()
@@ -133,9 +140,10 @@ def _print_fit(result) -> None:
         for number in range(len(correlation)):
             matrix.add_column(str(number + 1), justify="right")
         for number, (path, row) in enumerate(correlation.iterrows()):
-            matrix.add_row(f"{number + 1} {path}", *(f"{value:+.3f}" for value in row))
+            matrix.add_row(f"{number + 1} {path}", *(_shown(value, "{:+.3f}") for value in row))
         console.print(matrix)
     for row in result.nuisance_rows():
-        console.print(f"{row['name']}: {row['value_rpm']:.1f} ± {row['standard_error_rpm']:.2g} rpm", highlight=False)
+        console.print(f"{row['name']}: {row['value_rpm']:.1f} ± {_shown(row['standard_error_rpm'], '{:.2g}')} rpm",
+                      highlight=False)
     for warning in result.warnings:
         console.print(f"warning: {warning}", highlight=False)

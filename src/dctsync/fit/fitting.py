@@ -242,7 +242,12 @@ def _covariance(J: np.ndarray, r: np.ndarray, loss: str, k: float):
     try:
         inverse = np.linalg.inv(information)
     except np.linalg.LinAlgError:
-        inverse = np.linalg.pinv(information)
+        # a field without effect (a zero column) is not known exactly but not at all: its variance is infinite and
+        # its covariances undefined (the pseudo-inverse would give it 0, a standard error of 0: a false precision)
+        live = np.linalg.norm(J, axis=0) > 0.0
+        inverse = np.full((p, p), np.nan)
+        inverse[np.ix_(live, live)] = np.linalg.pinv(information[np.ix_(live, live)])
+        inverse[~live, ~live] = np.inf
     return c * inverse, c, mean_dpsi
 
 
@@ -526,9 +531,9 @@ def fit(transmission, parameters, measurements, *, loss: str = DEFAULT_LOSS, sta
         interval_u[j] = low, high
         at_bound[j] = low_bound, high_bound
         if low_bound or high_bound:
-            side = "lower" if low_bound else "upper"
-            warnings.append(f"{fitted[j].path}: the 95 % interval's {side} end reaches the bound: the data "
-                            "do not bound it there (the interval is cut at the bound)")
+            side = "both ends of the 95 % interval reach the bounds" if low_bound and high_bound else \
+                f"the 95 % interval's {'lower' if low_bound else 'upper'} end reaches the bound"
+            warnings.append(f"{fitted[j].path}: {side}: the data do not bound it there (the interval is cut at the bound)")
     seconds = time.perf_counter() - began
     say(f"fitted {len(fitted)} parameters to {n} values in {seconds:.1f} s ({problem.evaluations} model evaluations)")
     return FitResult(

@@ -89,6 +89,10 @@ def read_fit(path, what: str = "--fit") -> dict:
         parameters.append(q)
         scaled.append(u)
         values.append(value)
+    for number, (q, item) in enumerate(zip(parameters, items)):
+        if "standard_error" in item and item["standard_error"] is None:  # fit.json's null: undefined
+            raise refuse(f"parameters[{number}] ({echo(q.path)}) has no standard error: the fit's data did not determine "
+                         "it, so its uncertainty cannot be sampled (fit without it, or with data that see it)")
     size = len(parameters)
     try:
         covariance = np.array(data["covariance_scaled"], dtype=float)

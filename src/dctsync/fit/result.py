@@ -87,6 +87,7 @@ class FitResult:
 
         rows = []
         for q, value, se, (low, high) in zip(self.parameters, self.values, self.standard_errors, self.intervals):
+            se = se if math.isfinite(se) else math.nan  # undefined (a field the data do not see): an empty cell
             rows.append({"parameter": q.path, "unit": q.unit, "value": value, "standard_error": se,
                          "interval_low_95": low, "interval_high_95": high, "lower_bound": q.low, "upper_bound": q.high,
                          "scale": q.scale, "interval_method": self.interval_method})
