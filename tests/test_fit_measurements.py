@@ -101,6 +101,12 @@ def test_a_shift_the_transmission_cannot_make_is_refused_against_it(tmp_path, re
         m.check_against(reference)
 
 
+@pytest.mark.parametrize("path", [None, 3, b"rig.csv"])
+def test_a_path_that_is_no_path_is_a_value_error(path):
+    with pytest.raises(ValueError, match="must be the path of a CSV or Parquet file"):
+        read_measurement(path, "clutch_drag")
+
+
 def test_a_folder_or_a_missing_file_is_refused(tmp_path):
     with pytest.raises(MeasurementError, match="is a folder"):
         read_measurement(tmp_path, "clutch_drag")

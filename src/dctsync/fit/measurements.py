@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import re
 import stat
 from dataclasses import dataclass, field
@@ -182,6 +183,8 @@ def read_measurement(path, kind: str, what: str = "", label: str = "") -> Measur
     """
     if kind not in KINDS:
         raise ValueError(f"kind = {echo(kind)}: must be one of {', '.join(KINDS)}")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"path = {echo(path)}: must be the path of a CSV or Parquet file")
     path = Path(path)
     name = f"{what} = {echo_path(path)}" if what else echo_path(path)
     frame = _read_frame(path, name)
