@@ -8,6 +8,7 @@ Conventions: :mod:`dctsync.reflection`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -231,8 +232,7 @@ def _build_drag_model(transmission: Transmission, target_gear: int, engaged_gear
     kinematics, engine, sleeve = part_kinematics(transmission, target_gear, engaged_gear, output_speed)
     target = transmission.gear(target_gear)
     open_shaft = target.input_shaft
-    oil = transmission.fluid_model.properties(float(temperature_c))
-    mist_density, mist_viscosity = transmission.gear_medium.properties(oil.density)
+    fluid = _fluid_values(transmission, target_gear, temperature_c, open_flow_l_min)
     variant = variant_code(transmission.model_variant)
     face_constants = ((PAPER_LAMINAR_COEFFICIENT, PAPER_TURBULENT_COEFFICIENT) if variant == PAPER
                       else (LAMINAR_FREE_DISC_COEFFICIENT, TURBULENT_FREE_DISC_COEFFICIENT))
@@ -253,22 +253,21 @@ def _build_drag_model(transmission: Transmission, target_gear: int, engaged_gear
 
     target_idler = f"idler_{target.number}"
     clutch = transmission.clutches[CLUTCH_OF_SHAFT[open_shaft]]
-    flow = open_clutch_flow(transmission, target.number, temperature_c) if open_flow_l_min is None else open_flow_l_min
     pumping, shear, capacity = clutch.groove_factors()
     dynamic = 1.0 if clutch.film == "dynamic" and variant != PAPER else 0.0
     add("open clutch", "open_clutch", CLUTCH, (open_shaft, "engine"), (
         clutch.inner_radius_mm / 1000, clutch.outer_radius_mm / 1000, clutch.clearance_mm / 1000,
-        clutch.n_interfaces, flow / 60000.0, oil.density, oil.dynamic_viscosity,
-        oil.surface_tension, math.radians(clutch.contact_angle_deg), transmission.gear_medium.dynamic_viscosity,
+        clutch.n_interfaces, fluid["open_flow"], fluid["density"], fluid["dynamic_viscosity"],
+        fluid["surface_tension"], math.radians(clutch.contact_angle_deg), transmission.gear_medium.dynamic_viscosity,
         engine, variant, pumping, shear, capacity, dynamic))  # the drum turns with the engine: the slip is measured from it
     annulus = transmission.concentric_shafts
     add("concentric shafts", "concentric_shafts", ANNULUS, ("input_even", "input_odd"), (
         annulus.inner_radius_mm / 1000, annulus.outer_radius_mm / 1000, annulus.length_mm / 1000,
-        oil.dynamic_viscosity, variant))
+        fluid["dynamic_viscosity"], variant))
     for bearing in transmission.bearings:
         f0, f1 = bearing.coefficients
         add(bearing.name, _bearing_component(bearing.between, open_shaft), BEARING, bearing.between,
-            (oil.kinematic_viscosity, bearing.pitch_diameter_mm / 1000, f0, bearing.load_n, f1, BEARING_RAMP_SPEED),
+            (fluid["kinematic_viscosity"], bearing.pitch_diameter_mm / 1000, f0, bearing.load_n, f1, BEARING_RAMP_SPEED),
             on_idler=target_idler in bearing.between)
     for gear in transmission.gears:
         if gear.input_shaft != open_shaft:
@@ -283,12 +282,12 @@ def _build_drag_model(transmission: Transmission, target_gear: int, engaged_gear
             tooth_term = _windage_tooth_coefficient_kernel(radius, face_width, float(teeth), alpha, addendum,
                                                            transmission.gear_medium.windage_tooth_coefficient)
             add(f"windage G{gear.number} {label}", "windage", WINDAGE, (part, "housing"), (
-                radius, mist_density, mist_viscosity, tooth_term, DEFAULT_CRITICAL_REYNOLDS,
+                radius, fluid["mist_density"], fluid["mist_viscosity"], tooth_term, DEFAULT_CRITICAL_REYNOLDS,
                 *face_constants, variant), on_idler=part == target_idler)
         sync = gear.synchroniser
         add(f"cone film G{gear.number}", "cone_films", CONE_FILM, (idler, gear.output_shaft), (
             sync.n_cones, sync.mean_cone_radius, sync.cone_half_generatrix_mm / 1000,
-            sync.cone_film_gap_mm / 1000, oil.dynamic_viscosity),
+            sync.cone_film_gap_mm / 1000, fluid["dynamic_viscosity"]),
             on_idler=idler == target_idler, target_cone=gear.number == target.number)
     if "tooth_friction" in selected:
         small, large = sorted(((gear_radius, tip) for gear_radius, tip in (
@@ -321,6 +320,63 @@ def _build_drag_model(transmission: Transmission, target_gear: int, engaged_gear
         target_cone=np.array(target_flags, dtype=np.bool_),
         names=names, components=labels, variant=transmission.model_variant, between=pairs,
     )
+
+
+#: The ``params`` entries of each element kind :func:`_build_drag_model` fills from :func:`_fluid_values`:
+#: ``{kind: ((column, value name), ...)}``. Nothing else in a case's table depends on the temperature, which
+#: :func:`fluid_entries` checks per case (:func:`at_temperature` then rewrites only these).
+_FLUID_ENTRIES = {
+    CLUTCH: ((4, "open_flow"), (5, "density"), (6, "dynamic_viscosity"), (7, "surface_tension")),
+    ANNULUS: ((3, "dynamic_viscosity"),),
+    BEARING: ((0, "kinematic_viscosity"),),
+    WINDAGE: ((1, "mist_density"), (2, "mist_viscosity")),
+    CONE_FILM: ((4, "dynamic_viscosity"),),
+}
+
+
+def _fluid_values(transmission: Transmission, target_gear: int, temperature_c: float,
+                  open_flow_l_min: float | None = None) -> dict:
+    """The temperature's entries of a case's element table: the oil's properties (SI), the gear mist's density
+    [kg/m³] and kinematic viscosity [m²/s], and the open pack's flow [m³/s] (``open_flow_l_min`` [L/min], or its
+    cooling strategy's at ``temperature_c`` when None)."""
+    oil = transmission.fluid_model.properties(float(temperature_c))
+    mist_density, mist_viscosity = transmission.gear_medium.properties(oil.density)
+    flow = open_clutch_flow(transmission, target_gear, temperature_c) if open_flow_l_min is None else open_flow_l_min
+    return {"open_flow": flow / 60000.0, "density": oil.density, "dynamic_viscosity": oil.dynamic_viscosity,
+            "kinematic_viscosity": oil.kinematic_viscosity, "surface_tension": oil.surface_tension,
+            "mist_density": mist_density, "mist_viscosity": mist_viscosity}
+
+
+def fluid_entries(transmission: Transmission, model: ShiftDragModel, open_flow_l_min: float | None = None):
+    """``((element, column, value name), ...)`` of ``model``'s temperature-dependent entries (:data:`_FLUID_ENTRIES`),
+    or None where the map does not describe the case: checked by rebuilding it at another temperature and
+    comparing every entry's bits with :func:`at_temperature`'s (a layout the map does not know then takes
+    :func:`_build_drag_model` every time)."""
+    entries = tuple((e, column, name) for e, kind in enumerate(model.kind.tolist())
+                    for column, name in _FLUID_ENTRIES.get(kind, ()))
+    low, high = transmission.fluid_model.valid_range_c
+    other = low + 0.61803398875 * (high - low)
+    if other == model.temperature_c:
+        other = low + 0.38196601125 * (high - low)
+    built = _build_drag_model(transmission, model.target_gear, model.engaged_gear, model.sleeve_speed, other,
+                              open_flow_l_min=open_flow_l_min)
+    moved = at_temperature(model, transmission, other, entries, open_flow_l_min)
+    same = all(getattr(built, name).tobytes() == getattr(moved, name).tobytes() and
+               getattr(built, name).shape == getattr(moved, name).shape
+               for name in ("kind", "dk", "dc", "params", "on_idler", "target_cone", "table", "kinks"))
+    return entries if same and built.names == moved.names else None
+
+
+def at_temperature(model: ShiftDragModel, transmission: Transmission, temperature_c: float, entries,
+                   open_flow_l_min: float | None = None) -> ShiftDragModel:
+    """``model`` (a full case, every component) at another oil temperature [°C] (checked by the caller), bit for bit
+    what :func:`_build_drag_model` builds: only ``entries`` (:func:`fluid_entries`) are rewritten, from the same
+    :func:`_fluid_values`; the table and kinks are folded afresh."""
+    fluid = _fluid_values(transmission, model.target_gear, temperature_c, open_flow_l_min)
+    params = model.params.copy()
+    for e, column, name in entries:
+        params[e, column] = fluid[name]
+    return dataclasses.replace(model, temperature_c=float(temperature_c), params=params)
 
 
 def _components(components) -> set:

@@ -23,7 +23,7 @@ import numpy as np
 from dctsync import _validation as check
 from dctsync import cone_friction, cooling, operating, thermal
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
-from dctsync.drag_model import _build_drag_model
+from dctsync.drag_model import _build_drag_model, at_temperature, fluid_entries
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
 from dctsync.force_laws import (  # noqa: F401  (re-exported: these were dctsync.shift's)
@@ -386,22 +386,48 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
         _MODELS.move_to_end(key)
         return entry[1:]
     # _prepare checked the temperature and the sleeve speed: the unchecked path builds the model
-    model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
+    case = _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min)
+    if case[1] is not None and case[1].temperature_c == temperature_c:
+        model = case[1]
+    elif case[2] is not None:
+        model = at_temperature(case[1], transmission, temperature_c, case[2], open_flow_l_min)
+    else:
+        model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c,
+                                  open_flow_l_min=open_flow_l_min)
     try:
         free_wheel = solve_free_wheel(model)
     except NoEquilibriumError as error:
         free_wheel = error
-    _MODELS[key] = entry = (transmission, model, free_wheel, {}, {})
+    _MODELS[key] = entry = (transmission, model, free_wheel, {}, case[3])
     if len(_MODELS) > _MODEL_CACHE_SIZE:
         _MODELS.popitem(last=False)
     return entry[1:]
 
 
+#: What a case fixes whatever the oil's temperature, by ``(id(transmission), target, engaged, sleeve speed, open
+#: flow)``: ``(transmission, its first model, that model's temperature entries or None (no fast path:
+#: :func:`dctsync.drag_model.fluid_entries`), {force: P at that model's temperature})``.
+_CASES = OrderedDict()
+
+
+def _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min):
+    key = (id(transmission), target, engaged, sleeve_speed, open_flow_l_min)
+    entry = _CASES.get(key)
+    if entry is not None and entry[0] is transmission:
+        _CASES.move_to_end(key)
+        return entry
+    model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
+    _CASES[key] = entry = (transmission, model, fluid_entries(transmission, model, open_flow_l_min), {})
+    if len(_CASES) > _MODEL_CACHE_SIZE:
+        _CASES.popitem(last=False)
+    return entry
+
+
 def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignment, drag, time_limit_s, actuator,
                 cache: dict, temperature_c, flow_changes=(), initial_film=-1.0) -> np.ndarray:
-    """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the model
-    cache entry's, by force: the entry is one temperature's) when the actuator is the transmission's; the run's
-    slots written afresh."""
+    """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the case's, by
+    force) when the actuator is the transmission's; the temperature's slot (the cone friction law's, the only
+    one it sets) and the run's slots written afresh."""
     if actuator is not transmission.actuator:
         P = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
                              dog_alignment=dog_alignment, drag=drag, time_limit_s=time_limit_s, actuator=actuator,
@@ -414,6 +440,7 @@ def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignmen
         cache[sleeve_force_n] = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
                                                  actuator=actuator, temperature_c=temperature_c)
     P = cache[sleeve_force_n].copy()
+    P[hybrid.P_MU_FIRST + cone_friction.TEMPERATURE] = temperature_c
     _run_slots(P, dog_alignment, drag, time_limit_s, flow_changes, initial_film)
     return P
 
