@@ -71,7 +71,7 @@ from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shi
 )
 from dctsync.sections import Actuator
 from dctsync.transmission import Transmission
-from dctsync.validity import validity_notes
+from dctsync.validity import validity_plan
 
 RTOL = {"compiled": 1e-10, "reference": 1e-10}
 MAX_RECORDS = 20_000
@@ -343,7 +343,8 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
     if initial_speed not in notes:  # the fluid and range checks cost more than the engine: once per start speed
         if len(notes) >= _NOTES_PER_MODEL:
             notes.clear()
-        notes[initial_speed] = validity_notes(transmission, model, initial_speed)
+        notes[initial_speed] = _case(transmission, target, engaged, sleeve_speed, temperature_c,
+                                     open_flow_l_min)[4].notes(temperature_c, initial_speed)
     synchroniser = transmission.gear(target).synchroniser
     row_constants = (float(synchroniser.cone_area_mm2), float(model.engine_speed), model.variant == "paper",
                      float(model.target_ratio), *thermal.thermal_constants(synchroniser))
@@ -406,7 +407,8 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
 
 #: What a case fixes whatever the oil's temperature, by ``(id(transmission), target, engaged, sleeve speed, open
 #: flow)``: ``(transmission, its first model, that model's temperature entries or None (no fast path:
-#: :func:`dctsync.drag_model.fluid_entries`), {force: P at that model's temperature})``.
+#: :func:`dctsync.drag_model.fluid_entries`), {force: P at that model's temperature}, its validity plan
+#: (:func:`dctsync.validity.validity_plan`))``.
 _CASES = OrderedDict()
 
 
@@ -417,7 +419,8 @@ def _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_
         _CASES.move_to_end(key)
         return entry
     model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
-    _CASES[key] = entry = (transmission, model, fluid_entries(transmission, model, open_flow_l_min), {})
+    _CASES[key] = entry = (transmission, model, fluid_entries(transmission, model, open_flow_l_min), {},
+                           validity_plan(transmission, model))
     if len(_CASES) > _MODEL_CACHE_SIZE:
         _CASES.popitem(last=False)
     return entry

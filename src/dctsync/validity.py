@@ -11,19 +11,16 @@ result (``extrapolated``, ``extrapolation_reasons``) and the sweeps an ``extrapo
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
+
 import numpy as np
 
 from dctsync.drag import clutch, couette, film_heating, windage
+from dctsync.fluid import vogel_temperature_coefficient
 from dctsync.reflection import ANNULUS, CLUTCH, CONE_FILM, RPM, WINDAGE, ShiftDragModel
 from dctsync.thermal import friction_outside_material
 from dctsync.transmission import Transmission
-
-
-def _speeds_at_ends(model: ShiftDragModel, element: int, start_speed, sleeve_speed, dc=None):
-    """Largest |speed| of an element's relative motion over the idler's travel [rad/s]."""
-    dk = model.dk[element]
-    dc = model.dc[element] if dc is None else dc[:, element]
-    return np.maximum(np.abs(dk * start_speed + dc), np.abs(dk * sleeve_speed + dc))
 
 
 def validity_checks(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
@@ -44,54 +41,149 @@ def validity_checks(transmission: Transmission, model: ShiftDragModel, temperatu
     start = np.atleast_1d(np.asarray(start_speed, dtype=float))
     temperature, start = np.broadcast_arrays(temperature, start)
     oil = transmission.fluid_model.properties(temperature)
-    density = np.asarray(oil.density)
-    viscosity = np.asarray(oil.dynamic_viscosity)
-    kinematic = np.asarray(oil.kinematic_viscosity)
-    sleeve = model.sleeve_speed if kinematics is None else kinematics.sleeve
-    engine = model.engine_speed if kinematics is None else kinematics.engine
-    dc = None if kinematics is None else kinematics.dc
-    checks: dict[str, np.ndarray] = {}
+    beta = np.asarray(transmission.fluid_model.viscosity_temperature_coefficient(temperature))
+    plan = validity_plan(transmission, model, cone_friction)
+    if kinematics is not None:
+        plan = dataclasses.replace(plan, sleeve=kinematics.sleeve, engine=kinematics.engine)
+    return _checks(plan, _ArrayOps(temperature.shape), np.asarray(oil.density), np.asarray(oil.dynamic_viscosity),
+                   np.asarray(oil.kinematic_viscosity), beta, oil.extrapolated, start,
+                   None if kinematics is None else kinematics.dc, params)
 
-    def entry(e, column):  # the model's entry, or each run's
-        return model.params[e, column] if params is None else params[:, e, column]
+
+@dataclass(frozen=True)
+class ValidityPlan:
+    """What :func:`validity_checks` reads of a drag model and a transmission whatever the temperature and the start
+    speed (:func:`validity_plan`): the elements checked with their speeds and geometry, the reasons' sentences."""
+
+    elements: tuple  # (kind, element, name, dk, dc, entries of the model's params row as floats)
+    sleeve: object  # [rad/s]
+    engine: object  # [rad/s]
+    target_ratio: float
+    odd_open: bool  # the target's input shaft is the odd one (the annulus's inner shaft)
+    fluid_reason: str
+    material_outside: object  # bool, or a bool array (each run's cone friction)
+    material_reason: str
+    fluid_model: object
+
+    def notes(self, temperature_c: float, start_speed: float) -> list[str]:
+        """One run's reasons (:func:`validity_notes`) at a scalar temperature [°C] (inside the fluid's validity range,
+        checked by the caller) and start speed [rad/s]: the same checks on Python floats."""
+        oil = self.fluid_model.properties(float(temperature_c))
+        beta = float(vogel_temperature_coefficient(float(temperature_c), *self.fluid_model.vogel))
+        checks = _checks(self, _SCALAR_OPS, oil.density, oil.dynamic_viscosity, oil.kinematic_viscosity, beta,
+                         bool(oil.extrapolated), float(start_speed), None, None)
+        return [reason for reason, broken in checks.items() if broken]
+
+
+def validity_plan(transmission: Transmission, model: ShiftDragModel, cone_friction=None) -> ValidityPlan:
+    """The :class:`ValidityPlan` of ``model`` (any temperature's: only its layout, speeds and geometry are read)."""
+    outside, reason = friction_outside_material(transmission.gear(model.target_gear).synchroniser, cone_friction)
+    elements = tuple((int(kind), e, model.names[e], float(model.dk[e]), float(model.dc[e]),
+                      tuple(model.params[e].tolist()))
+                     for e, kind in enumerate(model.kind) if kind in (CONE_FILM, CLUTCH, WINDAGE, ANNULUS))
+    return ValidityPlan(elements=elements, sleeve=float(model.sleeve_speed), engine=float(model.engine_speed),
+                        target_ratio=float(model.target_ratio),
+                        odd_open=transmission.gear(model.target_gear).input_shaft == "input_odd",
+                        fluid_reason=transmission.fluid_model.extrapolation_reason(),
+                        material_outside=bool(outside) if np.ndim(outside) == 0 else outside,
+                        material_reason=reason, fluid_model=transmission.fluid_model)
+
+
+class _ArrayOps:
+    """:func:`_checks` on numpy arrays of ``shape`` (the runs)."""
+
+    maximum, abs, sign, logical_not = staticmethod(np.maximum), staticmethod(np.abs), staticmethod(np.sign), \
+        staticmethod(np.logical_not)
+
+    def __init__(self, shape):
+        self.shape = shape
+
+    def false(self):
+        return np.zeros(self.shape, dtype=bool)
+
+    def flag(self, broken):
+        return np.asarray(broken, dtype=bool)
+
+    def runs(self, value):
+        return np.broadcast_to(value, self.shape)
+
+
+class _ScalarOps:
+    """:func:`_checks` on Python floats (one run): the same operations, without numpy's per-call cost."""
+
+    maximum, abs = staticmethod(max), staticmethod(abs)
+
+    @staticmethod
+    def sign(x):
+        return (x > 0.0) - (x < 0.0)
+
+    @staticmethod
+    def logical_not(x):
+        return not x
+
+    @staticmethod
+    def false():
+        return False
+
+    @staticmethod
+    def flag(broken):
+        return bool(broken)
+
+    @staticmethod
+    def runs(value):
+        return value
+
+
+_SCALAR_OPS = _ScalarOps()
+
+
+def _checks(plan: ValidityPlan, ops, density, viscosity, kinematic, beta, fluid_extrapolated, start, dc_rows,
+            params) -> dict:
+    """:func:`validity_checks` of ``plan`` at the runs' fluid properties (SI), ``beta`` [1/K] and start speeds
+    [rad/s]; ``dc_rows`` and ``params`` each run's where they differ (arrays only)."""
+    sleeve = plan.sleeve
+    checks: dict = {}
 
     def flag(reason, broken):
-        checks[reason] = checks.get(reason, np.zeros(temperature.shape, dtype=bool)) | np.asarray(broken, dtype=bool)
+        checks[reason] = checks.get(reason, ops.false()) | ops.flag(broken)
 
-    flag(transmission.fluid_model.extrapolation_reason(), oil.extrapolated)
-    outside, reason = friction_outside_material(transmission.gear(model.target_gear).synchroniser, cone_friction)
-    flag(reason, np.broadcast_to(outside, temperature.shape))
-    beta = np.asarray(transmission.fluid_model.viscosity_temperature_coefficient(temperature))
-    heated = np.zeros(temperature.shape, dtype=bool)  # the cone films' (one reason for all of them)
+    def speeds_at_ends(e, dk, dc):  # largest |speed| of an element's relative motion over the idler's travel [rad/s]
+        dc = dc if dc_rows is None else dc_rows[:, e]
+        return ops.maximum(ops.abs(dk * start + dc), ops.abs(dk * sleeve + dc))
 
     def nahme(speed, radius):
         return beta * viscosity * (speed * radius) ** 2 / film_heating.ATF_THERMAL_CONDUCTIVITY
 
-    for e, kind in enumerate(model.kind):
-        name = model.names[e]
+    flag(plan.fluid_reason, fluid_extrapolated)
+    flag(plan.material_reason, ops.runs(plan.material_outside))
+    heated = ops.false()  # the cone films' (one reason for all of them)
+    for kind, e, name, dk, dc, row in plan.elements:
+        def entry(column, row=row, e=e):  # the model's entry, or each run's
+            return row[column] if params is None else params[:, e, column]
+
         if kind == CONE_FILM:
-            heated |= nahme(_speeds_at_ends(model, e, start, sleeve, dc), entry(e, 1)) > film_heating.NAHME_LIMIT
+            heated = heated | (nahme(speeds_at_ends(e, dk, dc), entry(1)) > film_heating.NAHME_LIMIT)
         if kind == CLUTCH:
-            slip = _speeds_at_ends(model, e, start, sleeve, dc)
+            slip = speeds_at_ends(e, dk, dc)
             flag(f"{name}: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the sheared film, "
                  "which the isothermal drag over-predicts (docs/models.md, cold oil)",
-                 nahme(slip, entry(e, 1)) > film_heating.NAHME_LIMIT)
-            slip_low, slip_high, _ = clutch.VALIDITY["slip_rpm"]
+                 nahme(slip, entry(1)) > film_heating.NAHME_LIMIT)
+            _, slip_high, _ = clutch.VALIDITY["slip_rpm"]
             flag(f"{name}: slip above {slip_high:g} rpm (clutch model's validity)", slip / RPM > slip_high)
-            outer, clearance = entry(e, 1), entry(e, 2)
+            outer, clearance = entry(1), entry(2)
             reynolds = density * slip * outer * clearance / viscosity
             re_high = clutch.VALIDITY["gap_reynolds"][1]
             flag(f"{name}: gap Reynolds number above {re_high:g} (clutch model's validity)", reynolds > re_high)
         elif kind == WINDAGE:
-            speed = _speeds_at_ends(model, e, start, sleeve, dc)
+            speed = speeds_at_ends(e, dk, dc)
             speed_high = windage.VALIDITY["speed_rpm"][1]
             flag(f"windage: a gear above {speed_high:g} rpm (Diab's tested range)", speed / RPM > speed_high)
         elif kind == ANNULUS:
-            slip = _speeds_at_ends(model, e, start, sleeve, dc)
-            r1, r2 = entry(e, 0), entry(e, 1)
+            slip = speeds_at_ends(e, dk, dc)
+            r1, r2 = entry(0), entry(1)
             taylor = slip ** 2 * r1 * (r2 - r1) ** 3 / kinematic ** 2
             ta_high = couette.VALIDITY["taylor_number"][1]
-            unstable = ~_rayleigh_stable(model, transmission, start, r1, r2, sleeve, engine)
+            unstable = ops.logical_not(_rayleigh_stable(plan, ops, start, r1, r2))
             flag(f"{name}: Taylor number above {ta_high:g} with the inner shaft carrying more angular momentum "
                  "(Taylor vortices; circular Couette flow no longer laminar)", unstable & (taylor > ta_high))
     flag(f"cone films: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the unloaded cones' "
@@ -118,22 +210,19 @@ def element_speed_limit(model: ShiftDragModel, element: int) -> float:
     return float("inf")
 
 
-def _rayleigh_stable(model: ShiftDragModel, transmission: Transmission, start, r1, r2, sleeve_speed, engine_speed):
+def _rayleigh_stable(plan: ValidityPlan, ops, start, r1, r2):
     """Whether the annulus is centrifugally stable at both ends of the travel: |omega2| r2^2 >= |omega1| r1^2."""
-    target = transmission.gear(model.target_gear)
-    stable = np.ones(np.shape(start), dtype=bool)
-    for idler in (start, np.broadcast_to(sleeve_speed, np.shape(start))):
-        open_shaft = model.target_ratio * idler
-        inner, outer = ((open_shaft, engine_speed) if target.input_shaft == "input_odd"
-                        else (engine_speed, open_shaft))
-        stable &= (np.sign(inner) * np.sign(outer) >= 0.0) & (np.abs(outer) * r2 ** 2 >= np.abs(inner) * r1 ** 2)
+    stable = True
+    for idler in (start, ops.runs(plan.sleeve)):
+        open_shaft = plan.target_ratio * idler
+        inner, outer = (open_shaft, plan.engine) if plan.odd_open else (plan.engine, open_shaft)
+        stable = stable & ((ops.sign(inner) * ops.sign(outer) >= 0.0) & (ops.abs(outer) * r2 ** 2 >= ops.abs(inner) * r1 ** 2))
     return stable
 
 
 def validity_notes(transmission: Transmission, model: ShiftDragModel, start_speed: float) -> list[str]:
     """Reasons one shift's drag is computed outside the declared ranges (empty when none)."""
-    checks = validity_checks(transmission, model, model.temperature_c, start_speed)
-    return [reason for reason, broken in checks.items() if bool(broken[0])]
+    return validity_plan(transmission, model).notes(model.temperature_c, start_speed)
 
 
 def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
@@ -144,4 +233,4 @@ def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_
     return np.logical_or.reduce(list(checks.values()))
 
 
-__all__ = ["validity_checks", "validity_notes", "extrapolated", "element_speed_limit"]
+__all__ = ["ValidityPlan", "element_speed_limit", "extrapolated", "validity_checks", "validity_notes", "validity_plan"]
