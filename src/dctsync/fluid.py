@@ -28,6 +28,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -89,11 +90,24 @@ def vogel_viscosity(temperature_c, a, b, c_kelvin):
         raise ValueError(f"temperature_c = {check._describe(temperature_c)}: must be above the Vogel temperature "
                          f"c_kelvin = {c_kelvin:g} K ({c_kelvin - _KELVIN:g} °C), where the law diverges")
     with np.errstate(over="ignore"):
-        viscosity = np.exp(a + b / (temperature_k - c_kelvin))
+        viscosity = np.exp(_vogel_exponent(temperature_k, a, b, c_kelvin))
     if not np.isfinite(viscosity).all():
         raise ValueError(f"a = {a:g}, b = {b:g}: the viscosity overflows float64 (exp(a + b / (T - c)) above 1.8e308 Pa s); "
                          "give the constants of a real fluid")
     return viscosity
+
+
+def _vogel_exponent(temperature_k, a, b, c_kelvin):
+    """``a + b / (T - c)``, the logarithm of the Vogel viscosity (:func:`vogel_viscosity`) at ``temperature_k`` [K]."""
+    return a + b / (temperature_k - c_kelvin)
+
+
+def _horner(coefficients, x: float) -> float:
+    """``numpy.polyval(coefficients, x)`` for one float ``x``, the same operations in the same order."""
+    y = 0.0
+    for coefficient in coefficients:
+        y = y * x + coefficient
+    return y
 
 
 def fit_vogel(temperature_c, dynamic_viscosity):
@@ -238,6 +252,9 @@ class Fluid:
             known = self._properties_at.get(float(temperature_c))
             if known is not None:
                 return known
+            known = self._scalar_properties(float(temperature_c))
+            if known is not None:
+                return known
         low, high = self.valid_range_c
         temperature = check.in_range("temperature_c", temperature_c, low, high, "°C (the fluid table's validity range)")
         density = np.polyval(self.density_line, temperature)
@@ -262,6 +279,42 @@ class Fluid:
                 self._properties_at.clear()
             self._properties_at[float(temperature_c)] = properties
         return properties
+
+    def _scalar_properties(self, temperature: float) -> FluidProperties | None:
+        """:meth:`properties` of one float inside :attr:`valid_range_c` on Python floats (numpy's per-call cost is
+        most of it there), bit for bit the array path's: the fits' arithmetic in the same order, the exponential
+        numpy's. None where the array path must answer (outside the range, NaN, an overflowing fit)."""
+        low, high = self.valid_range_c
+        if not low <= temperature <= high:
+            return None
+        a, b, c_kelvin = self._vogel_floats
+        viscosity = float(np.exp(_vogel_exponent(temperature + _KELVIN, a, b, c_kelvin)))
+        density = _horner(self._density_floats, temperature)
+        surface_tension = _horner(self._surface_tension_floats, temperature)
+        kinematic = viscosity / density
+        if not (math.isfinite(viscosity) and math.isfinite(density) and math.isfinite(surface_tension)
+                and math.isfinite(kinematic)):
+            return None
+        fitted_low, fitted_high = self.fitted_range_c
+        properties = FluidProperties(temperature_c=temperature, density=density, dynamic_viscosity=viscosity,
+                                     kinematic_viscosity=kinematic, surface_tension=surface_tension,
+                                     extrapolated=temperature < fitted_low or temperature > fitted_high)
+        if len(self._properties_at) >= PROPERTIES_KEPT:
+            self._properties_at.clear()
+        self._properties_at[temperature] = properties
+        return properties
+
+    @functools.cached_property
+    def _vogel_floats(self) -> tuple:
+        return tuple(float(value) for value in self.vogel)
+
+    @functools.cached_property
+    def _density_floats(self) -> tuple:
+        return tuple(float(value) for value in self.density_line)
+
+    @functools.cached_property
+    def _surface_tension_floats(self) -> tuple:
+        return tuple(float(value) for value in self.surface_tension_line)
 
     def extrapolation_reason(self) -> str:
         """Why a property outside :attr:`fitted_range_c` is an extrapolation (the sentence results carry)."""
