@@ -8,7 +8,7 @@ Conventions: :mod:`dctsync.reflection`.
 
 from __future__ import annotations
 
-import dataclasses
+import copy
 import math
 from dataclasses import dataclass, field
 
@@ -117,6 +117,10 @@ class ShiftDragModel:
     kinks: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        self._fold()
+
+    def _fold(self):
+        """Fold :attr:`table` and find :attr:`kinks` from the element table."""
         self.table = fold_drag_table(self.kind, self.dk, self.dc, np.ascontiguousarray(self.params, dtype=np.float64),
                                      self.on_idler, self.target_cone)
         self.kinks = drag_kinks(self.table, self.kind.shape[0], *self.equilibrium_bracket())
@@ -139,8 +143,12 @@ class ShiftDragModel:
         Every element pulls the target side toward the speed where its own slip vanishes; the
         net drag is positive below the lowest of those speeds and negative above the highest.
         """
+        known = self.__dict__.get("_bracket")  # (dk, dc, bracket): the speeds' arrays it was found from
+        if known is not None and known[0] is self.dk and known[1] is self.dc:
+            return known[2]
         low, high = equilibrium_brackets(self.dk, self.dc[None, :])
-        return float(low[0]), float(high[0])
+        self._bracket = (self.dk, self.dc, (float(low[0]), float(high[0])))
+        return self._bracket[2]
 
 
 def equilibrium_brackets(dk: np.ndarray, dc_rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -373,10 +381,13 @@ def at_temperature(model: ShiftDragModel, transmission: Transmission, temperatur
     what :func:`_build_drag_model` builds: only ``entries`` (:func:`fluid_entries`) are rewritten, from the same
     :func:`_fluid_values`; the table and kinks are folded afresh."""
     fluid = _fluid_values(transmission, model.target_gear, temperature_c, open_flow_l_min)
-    params = model.params.copy()
+    moved = copy.copy(model)  # shares the layout, the speeds and their bracket
+    moved.params = model.params.copy()
     for e, column, name in entries:
-        params[e, column] = fluid[name]
-    return dataclasses.replace(model, temperature_c=float(temperature_c), params=params)
+        moved.params[e, column] = fluid[name]
+    moved.temperature_c = float(temperature_c)
+    moved._fold()
+    return moved
 
 
 def _components(components) -> set:

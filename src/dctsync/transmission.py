@@ -246,6 +246,8 @@ class Transmission(_Section):
 
     def gear(self, number: int, field: str = "gear") -> Gear:
         """The gear numbered ``number`` (a whole number: ``3``, ``3.0``; not ``3.5`` or ``True``)."""
+        if type(number) is int and number in self.gear_by_number:
+            return self.gear_by_number[number]
         known = ", ".join(str(n) for n in sorted(self.gear_by_number))
         try:
             whole = check.whole_number(field, number, f"a gear of the transmission (gears: {known})")
@@ -272,6 +274,8 @@ class Transmission(_Section):
     def check_temperature(self, temperature_c, name: str = "temperature_c", one: bool = False):
         """``temperature_c`` [°C] inside the fluid table's validity range, as floats (one float with ``one``)."""
         low, high = self.fluid.valid_range_c
+        if one and type(temperature_c) is float and low <= temperature_c <= high:  # (NaN fails: refused below)
+            return temperature_c
         allowed = f"between {low:g} and {high:g} °C (the fluid table's validity range)"
         try:
             values = (check.one_number if one else check.finite)(name, temperature_c, f"a finite number {allowed}")

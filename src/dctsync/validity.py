@@ -55,7 +55,7 @@ class ValidityPlan:
     """What :func:`validity_checks` reads of a drag model and a transmission whatever the temperature and the start
     speed (:func:`validity_plan`): the elements checked with their speeds and geometry, the reasons' sentences."""
 
-    elements: tuple  # (kind, element, name, dk, dc, entries of the model's params row as floats)
+    elements: tuple  # (kind, element, its reasons' sentences, dk, dc, entries of the model's params row as floats)
     sleeve: object  # [rad/s]
     engine: object  # [rad/s]
     target_ratio: float
@@ -78,7 +78,7 @@ class ValidityPlan:
 def validity_plan(transmission: Transmission, model: ShiftDragModel, cone_friction=None) -> ValidityPlan:
     """The :class:`ValidityPlan` of ``model`` (any temperature's: only its layout, speeds and geometry are read)."""
     outside, reason = friction_outside_material(transmission.gear(model.target_gear).synchroniser, cone_friction)
-    elements = tuple((int(kind), e, model.names[e], float(model.dk[e]), float(model.dc[e]),
+    elements = tuple((int(kind), e, _reasons(int(kind), model.names[e]), float(model.dk[e]), float(model.dc[e]),
                       tuple(model.params[e].tolist()))
                      for e, kind in enumerate(model.kind) if kind in (CONE_FILM, CLUTCH, WINDAGE, ANNULUS))
     return ValidityPlan(elements=elements, sleeve=float(model.sleeve_speed), engine=float(model.engine_speed),
@@ -87,6 +87,29 @@ def validity_plan(transmission: Transmission, model: ShiftDragModel, cone_fricti
                         fluid_reason=transmission.fluid_model.extrapolation_reason(),
                         material_outside=bool(outside) if np.ndim(outside) == 0 else outside,
                         material_reason=reason, fluid_model=transmission.fluid_model)
+
+
+_SLIP_HIGH_RPM = clutch.VALIDITY["slip_rpm"][1]
+_GAP_REYNOLDS_HIGH = clutch.VALIDITY["gap_reynolds"][1]
+_WINDAGE_SPEED_HIGH_RPM = windage.VALIDITY["speed_rpm"][1]
+_TAYLOR_HIGH = couette.VALIDITY["taylor_number"][1]
+_CONE_FILMS_HEATED = (f"cone films: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the unloaded "
+                      "cones' films, which the isothermal drag over-predicts (docs/models.md, cold oil)")
+
+
+def _reasons(kind: int, name: str) -> tuple[str, ...]:
+    """The sentences of the ranges element ``name`` of ``kind`` can break, in :func:`_checks`' order."""
+    if kind == CLUTCH:
+        return (f"{name}: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the sheared film, "
+                "which the isothermal drag over-predicts (docs/models.md, cold oil)",
+                f"{name}: slip above {_SLIP_HIGH_RPM:g} rpm (clutch model's validity)",
+                f"{name}: gap Reynolds number above {_GAP_REYNOLDS_HIGH:g} (clutch model's validity)")
+    if kind == WINDAGE:
+        return (f"windage: a gear above {_WINDAGE_SPEED_HIGH_RPM:g} rpm (Diab's tested range)",)
+    if kind == ANNULUS:
+        return (f"{name}: Taylor number above {_TAYLOR_HIGH:g} with the inner shaft carrying more angular momentum "
+                "(Taylor vortices; circular Couette flow no longer laminar)",)
+    return ()
 
 
 class _ArrayOps:
@@ -157,37 +180,29 @@ def _checks(plan: ValidityPlan, ops, density, viscosity, kinematic, beta, fluid_
     flag(plan.fluid_reason, fluid_extrapolated)
     flag(plan.material_reason, ops.runs(plan.material_outside))
     heated = ops.false()  # the cone films' (one reason for all of them)
-    for kind, e, name, dk, dc, row in plan.elements:
+    for kind, e, reasons, dk, dc, row in plan.elements:
         def entry(column, row=row, e=e):  # the model's entry, or each run's
             return row[column] if params is None else params[:, e, column]
 
         if kind == CONE_FILM:
             heated = heated | (nahme(speeds_at_ends(e, dk, dc), entry(1)) > film_heating.NAHME_LIMIT)
-        if kind == CLUTCH:
+        elif kind == CLUTCH:
             slip = speeds_at_ends(e, dk, dc)
-            flag(f"{name}: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the sheared film, "
-                 "which the isothermal drag over-predicts (docs/models.md, cold oil)",
-                 nahme(slip, entry(1)) > film_heating.NAHME_LIMIT)
-            _, slip_high, _ = clutch.VALIDITY["slip_rpm"]
-            flag(f"{name}: slip above {slip_high:g} rpm (clutch model's validity)", slip / RPM > slip_high)
+            flag(reasons[0], nahme(slip, entry(1)) > film_heating.NAHME_LIMIT)
+            flag(reasons[1], slip / RPM > _SLIP_HIGH_RPM)
             outer, clearance = entry(1), entry(2)
             reynolds = density * slip * outer * clearance / viscosity
-            re_high = clutch.VALIDITY["gap_reynolds"][1]
-            flag(f"{name}: gap Reynolds number above {re_high:g} (clutch model's validity)", reynolds > re_high)
+            flag(reasons[2], reynolds > _GAP_REYNOLDS_HIGH)
         elif kind == WINDAGE:
             speed = speeds_at_ends(e, dk, dc)
-            speed_high = windage.VALIDITY["speed_rpm"][1]
-            flag(f"windage: a gear above {speed_high:g} rpm (Diab's tested range)", speed / RPM > speed_high)
+            flag(reasons[0], speed / RPM > _WINDAGE_SPEED_HIGH_RPM)
         elif kind == ANNULUS:
             slip = speeds_at_ends(e, dk, dc)
             r1, r2 = entry(0), entry(1)
             taylor = slip ** 2 * r1 * (r2 - r1) ** 3 / kinematic ** 2
-            ta_high = couette.VALIDITY["taylor_number"][1]
             unstable = ops.logical_not(_rayleigh_stable(plan, ops, start, r1, r2))
-            flag(f"{name}: Taylor number above {ta_high:g} with the inner shaft carrying more angular momentum "
-                 "(Taylor vortices; circular Couette flow no longer laminar)", unstable & (taylor > ta_high))
-    flag(f"cone films: Nahme number above {film_heating.NAHME_LIMIT:g}: viscous heating thins the unloaded cones' "
-         "films, which the isothermal drag over-predicts (docs/models.md, cold oil)", heated)
+            flag(reasons[0], unstable & (taylor > _TAYLOR_HIGH))
+    flag(_CONE_FILMS_HEATED, heated)
     return checks
 
 
