@@ -300,12 +300,17 @@ _PREPARED_SIZE = 256
 _PLAIN_TYPES = frozenset((str, int, float, type(None)))
 
 
-def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
-             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s,
-             open_flow_l_min=None, flow_changes=(), initial_film="steady"):
-    """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
+#: The temperature-free half of :func:`_prepare`'s checks by its arguments but the temperature (as :data:`_PREPARED`).
+_CHECKED: dict = {}
+
+
+def _check_arguments(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+                     sleeve_force_n, force_profile, dog_alignment, drag, engine, time_limit_s, open_flow_l_min,
+                     flow_changes, initial_film):
+    """The checks of :func:`_prepare` that do not depend on the temperature, in its order (the temperature's
+    among them, so a call with several bad arguments is refused for the same first one)."""
     engaged, target = transmission.shift_pair(shift)
-    temperature_c = transmission.check_temperature(temperature_c, one=True)
+    transmission.check_temperature(temperature_c, one=True)
     output_speed_rpm = operating._output_speed_rpm(transmission, engaged, target, engine_speed_rpm, vehicle_speed_kmh,
                                                    output_speed_rpm)
     actuator = force_law(transmission, force_profile)
@@ -325,6 +330,28 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
         raise ValueError("flow_changes: only a film that fills and drains in time answers a change of the flow "
                          "(model_variant = 'corrected', the open pack's film = 'dynamic', and the drag model's drag)")
     film_start = cooling.initial_film_state(transmission, target, initial_film)
+    return (engaged, target, output_speed_rpm, actuator, sleeve_force_n, dog_alignment, drag, time_limit_s,
+            open_flow_l_min, changes, dynamic, film_start)
+
+
+def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s,
+             open_flow_l_min=None, flow_changes=(), initial_film="steady"):
+    """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
+    arguments = (shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh, sleeve_force_n,
+                 force_profile, dog_alignment, drag, engine, time_limit_s, open_flow_l_min, flow_changes, initial_film)
+    key = (id(transmission), *arguments[:1], *arguments[2:])  # all but the temperature
+    plain = _PLAIN_TYPES.issuperset(map(type, key[1:]))  # (a True is never taken for a stored 1)
+    checked = _CHECKED.get(key) if plain else None
+    if checked is None or checked[0] is not transmission:
+        checked = (transmission, *_check_arguments(transmission, *arguments))
+        if plain:
+            if len(_CHECKED) >= _PREPARED_SIZE:
+                _CHECKED.clear()
+            _CHECKED[key] = checked
+    (engaged, target, output_speed_rpm, actuator, sleeve_force_n, dog_alignment, drag, time_limit_s, open_flow_l_min,
+     changes, dynamic, film_start) = checked[1:]
+    temperature_c = transmission.check_temperature(temperature_c, one=True)
     start_flow = (open_flow_l_min if open_flow_l_min is not None
                   else transmission.clutches[cooling.open_pack(transmission, target)[0]].cooling.open_flow(
                       temperature_c, transmission.fluid_model))
