@@ -340,7 +340,8 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
     """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
     arguments = (shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh, sleeve_force_n,
                  force_profile, dog_alignment, drag, engine, time_limit_s, open_flow_l_min, flow_changes, initial_film)
-    key = (id(transmission), *arguments[:1], *arguments[2:])  # all but the temperature
+    key = (id(transmission), shift, *arguments[2:-2], initial_film,  # all but the temperature, as simulate_shift's
+           *(flow_changes if isinstance(flow_changes, tuple) else [flow_changes]))
     plain = _PLAIN_TYPES.issuperset(map(type, key[1:]))  # (a True is never taken for a stored 1)
     checked = _CHECKED.get(key) if plain else None
     if checked is None or checked[0] is not transmission:
