@@ -243,12 +243,14 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     arrays, bound = prepared.arrays, None
     if use is not None and use[3] is not None:
         arrays, bound = use[3].arrays, surrogate_bound(use[3])
-    started = time.process_time() if use is not None and bound is None else None
+    exact = use is not None and bound is None
+    # not the first run's time (it may include compiling the engine): a new case's first run reads no clock
+    started = time.process_time() if exact and use[1] else None
     outcome, C, final_state, times, states, phases, n = integrator.simulate(
         prepared.initial_speed, P, arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
-    if started is not None:  # rent or buy: build once the exact runs of this case have cost one build
+    if exact:  # rent or buy: build once the exact runs of this case have cost one build
         use[1] += 1
-        if use[1] > 1:  # not the first run's time: it may include compiling the engine
+        if started is not None:
             use[2] += time.process_time() - started
         if should_use_surrogate(use[1], exact_cpu_s=use[2]):
             use[3] = surrogate_model(model)
