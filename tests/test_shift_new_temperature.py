@@ -61,14 +61,34 @@ def _summary(result):
                   "open_clutch": result.open_clutch})
 
 
+def _warm(transmission, shifts):
+    """Each case's first call (built in full: the template) and its second temperature (built in full: the map
+    checked), so that a third temperature takes the fast path."""
+    for shift in shifts:
+        for temperature in (25.0, 26.0):
+            simulate_shift(transmission, shift, temperature, 1200.0, record=False, surrogate=False)
+
+
+def test_a_case_run_at_one_temperature_builds_its_model_once(reference, monkeypatch):
+    _clear(reference)
+    builds = []
+    original = shift_module._build_drag_model
+    monkeypatch.setattr(shift_module, "_build_drag_model", lambda *a, **k: builds.append(a[4]) or original(*a, **k))
+    for _ in range(3):
+        simulate_shift(reference, "4-3", 33.0, record=False)
+    assert builds == [33.0]
+    simulate_shift(reference, "4-3", 34.0, record=False)  # the second temperature: a full build checks the map
+    simulate_shift(reference, "4-3", 35.0, record=False)  # the third: the fast path
+    assert builds == [33.0, 34.0]
+
+
 def test_a_new_temperature_gives_what_a_cleared_cache_gives(variants):
     rng = np.random.default_rng(22)
     shifts = ["4-3", "3-4", "2-1", "5-6"]
     compared = set()
     for name, transmission in variants.items():
         _clear(transmission)
-        for shift in shifts:  # the case's first call: built in full, its model the template of the others
-            simulate_shift(transmission, shift, 25.0, 1200.0, record=False, surrogate=False)
+        _warm(transmission, shifts)
         for i in range(12):
             shift = shifts[i % len(shifts)]
             temperature = float(rng.uniform(-10.0, 60.0)) if i % 3 else float(rng.uniform(-40.0, 150.0))
@@ -76,12 +96,11 @@ def test_a_new_temperature_gives_what_a_cleared_cache_gives(variants):
             kwargs = {"sleeve_force_n": force, "dog_alignment": float(rng.uniform(0.0, 1.0)), "record": False,
                       "surrogate": False}
             new = simulate_shift(transmission, shift, temperature, 1200.0, **kwargs)
-            assert all(case[2] is not None for case in shift_module._CASES.values())  # the fast path ran
+            assert all(isinstance(case[2], tuple) for case in shift_module._CASES.values())  # the fast path ran
             _clear(transmission)
             fresh = simulate_shift(transmission, shift, temperature, 1200.0, **kwargs)
             assert _summary(new) == _summary(fresh), (name, shift, temperature)
-            for other in shifts:  # the templates back, at another temperature than the next call's
-                simulate_shift(transmission, other, 25.0, 1200.0, record=False, surrogate=False)
+            _warm(transmission, shifts)
             compared.add(new.outcome)
             compared.update(new.extrapolation_reasons)
     assert "engaged" in compared
@@ -107,7 +126,8 @@ def test_at_temperature_is_the_full_build_bit_for_bit(variants, open_flow_l_min)
         for target, engaged in ((3, 4), (4, 3), (1, 2), (6, 5)):
             sleeve = float(rng.uniform(0.0, 3000.0)) * RPM
             template = _build_drag_model(transmission, target, engaged, sleeve, 40.0, open_flow_l_min=open_flow_l_min)
-            entries = fluid_entries(transmission, template, open_flow_l_min)
+            other = _build_drag_model(transmission, target, engaged, sleeve, 71.0, open_flow_l_min=open_flow_l_min)
+            entries = fluid_entries(transmission, template, other, open_flow_l_min)
             assert entries is not None
             for temperature in rng.uniform(-40.0, 150.0, 6):
                 moved = at_temperature(template, transmission, float(temperature), entries, open_flow_l_min)
@@ -125,8 +145,10 @@ def test_a_map_that_misses_an_entry_is_found_and_refused(reference, monkeypatch)
     from dctsync.drag_table import CONE_FILM
 
     template = _build_drag_model(reference, 3, 4, 1500.0 * RPM, 40.0)
+    other = _build_drag_model(reference, 3, 4, 1500.0 * RPM, 71.0)
+    assert fluid_entries(reference, template, other) is not None
     monkeypatch.setitem(drag_model._FLUID_ENTRIES, CONE_FILM, ())
-    assert fluid_entries(reference, template) is None
+    assert fluid_entries(reference, template, other) is None
 
 
 def test_the_cached_parameters_are_shift_parameters_at_each_temperature(variants):

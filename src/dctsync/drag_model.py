@@ -355,20 +355,15 @@ def _fluid_values(transmission: Transmission, target_gear: int, temperature_c: f
             "mist_density": mist_density, "mist_viscosity": mist_viscosity}
 
 
-def fluid_entries(transmission: Transmission, model: ShiftDragModel, open_flow_l_min: float | None = None):
+def fluid_entries(transmission: Transmission, model: ShiftDragModel, built: ShiftDragModel,
+                  open_flow_l_min: float | None = None):
     """``((element, column, value name), ...)`` of ``model``'s temperature-dependent entries (:data:`_FLUID_ENTRIES`),
-    or None where the map does not describe the case: checked by rebuilding it at another temperature and
-    comparing every entry's bits with :func:`at_temperature`'s (a layout the map does not know then takes
-    :func:`_build_drag_model` every time)."""
+    or None where the map does not describe the case: ``built``, the same case built in full at another temperature
+    (:func:`_build_drag_model`), must be what :func:`at_temperature` makes of ``model`` there, every entry, the table
+    and the kinks bit for bit (a layout the map does not know then takes :func:`_build_drag_model` every time)."""
     entries = tuple((e, column, name) for e, kind in enumerate(model.kind.tolist())
                     for column, name in _FLUID_ENTRIES.get(kind, ()))
-    low, high = transmission.fluid_model.valid_range_c
-    other = low + 0.61803398875 * (high - low)
-    if other == model.temperature_c:
-        other = low + 0.38196601125 * (high - low)
-    built = _build_drag_model(transmission, model.target_gear, model.engaged_gear, model.sleeve_speed, other,
-                              open_flow_l_min=open_flow_l_min)
-    moved = at_temperature(model, transmission, other, entries, open_flow_l_min)
+    moved = at_temperature(model, transmission, built.temperature_c, entries, open_flow_l_min)
     same = all(getattr(built, name).tobytes() == getattr(moved, name).tobytes() and
                getattr(built, name).shape == getattr(moved, name).shape
                for name in ("kind", "dk", "dc", "params", "on_idler", "target_cone", "table", "kinks"))

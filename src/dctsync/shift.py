@@ -418,13 +418,16 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
         return entry[1:]
     # _prepare checked the temperature and the sleeve speed: the unchecked path builds the model
     case = _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min)
-    if case[1] is not None and case[1].temperature_c == temperature_c:
-        model = case[1]
-    elif case[2] is not None:
-        model = at_temperature(case[1], transmission, temperature_c, case[2], open_flow_l_min)
-    else:
+    template, entries = case[1], case[2]
+    if template.temperature_c == temperature_c:
+        model = template
+    elif entries is None or entries is _UNCHECKED:
         model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c,
                                   open_flow_l_min=open_flow_l_min)
+        if entries is _UNCHECKED:  # the case's second temperature: the map is checked on its full build
+            case[2] = fluid_entries(transmission, template, model, open_flow_l_min)
+    else:
+        model = at_temperature(template, transmission, temperature_c, entries, open_flow_l_min)
     try:
         free_wheel = solve_free_wheel(model)
     except NoEquilibriumError as error:
@@ -436,10 +439,12 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
 
 
 #: What a case fixes whatever the oil's temperature, by ``(id(transmission), target, engaged, sleeve speed, open
-#: flow)``: ``(transmission, its first model, that model's temperature entries or None (no fast path:
-#: :func:`dctsync.drag_model.fluid_entries`), {force: P at that model's temperature}, its validity plan
-#: (:func:`dctsync.validity.validity_plan`))``.
+#: flow)``: ``[transmission, its first model, that model's temperature entries (:func:`dctsync.drag_model.fluid_entries`;
+#: None: no fast path; :data:`_UNCHECKED` until a second temperature's full build checks them, so a case run at one
+#: temperature pays no extra build), {force: P at that model's temperature}, its validity plan
+#: (:func:`dctsync.validity.validity_plan`)]``.
 _CASES = OrderedDict()
+_UNCHECKED = object()
 
 
 def _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min):
@@ -449,8 +454,7 @@ def _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_
         _CASES.move_to_end(key)
         return entry
     model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
-    _CASES[key] = entry = (transmission, model, fluid_entries(transmission, model, open_flow_l_min), {},
-                           validity_plan(transmission, model))
+    _CASES[key] = entry = [transmission, model, _UNCHECKED, {}, validity_plan(transmission, model)]
     if len(_CASES) > _MODEL_CACHE_SIZE:
         _CASES.popitem(last=False)
     return entry
