@@ -23,7 +23,7 @@ import numpy as np
 from dctsync import _validation as check
 from dctsync import cone_friction, cooling, operating, thermal
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
-from dctsync.drag_model import _build_drag_model
+from dctsync.drag_model import _build_drag_model, at_temperature, fluid_entries
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
 from dctsync.force_laws import (  # noqa: F401  (re-exported: these were dctsync.shift's)
@@ -71,7 +71,7 @@ from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shi
 )
 from dctsync.sections import Actuator
 from dctsync.transmission import Transmission
-from dctsync.validity import validity_notes
+from dctsync.validity import validity_plan
 
 RTOL = {"compiled": 1e-10, "reference": 1e-10}
 MAX_RECORDS = 20_000
@@ -243,12 +243,14 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     arrays, bound = prepared.arrays, None
     if use is not None and use[3] is not None:
         arrays, bound = use[3].arrays, surrogate_bound(use[3])
-    started = time.process_time() if use is not None and bound is None else None
+    exact = use is not None and bound is None
+    # not the first run's time (it may include compiling the engine): a new case's first run reads no clock
+    started = time.process_time() if exact and use[1] else None
     outcome, C, final_state, times, states, phases, n = integrator.simulate(
         prepared.initial_speed, P, arrays, RTOL[engine], prepared.atol, bool(record), MAX_RECORDS)
-    if started is not None:  # rent or buy: build once the exact runs of this case have cost one build
+    if exact:  # rent or buy: build once the exact runs of this case have cost one build
         use[1] += 1
-        if use[1] > 1:  # not the first run's time: it may include compiling the engine
+        if started is not None:
             use[2] += time.process_time() - started
         if should_use_surrogate(use[1], exact_cpu_s=use[2]):
             use[3] = surrogate_model(model)
@@ -300,12 +302,17 @@ _PREPARED_SIZE = 256
 _PLAIN_TYPES = frozenset((str, int, float, type(None)))
 
 
-def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
-             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s,
-             open_flow_l_min=None, flow_changes=(), initial_film="steady"):
-    """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
+#: The temperature-free half of :func:`_prepare`'s checks by its arguments but the temperature (as :data:`_PREPARED`).
+_CHECKED: dict = {}
+
+
+def _check_arguments(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+                     sleeve_force_n, force_profile, dog_alignment, drag, engine, time_limit_s, open_flow_l_min,
+                     flow_changes, initial_film):
+    """The checks of :func:`_prepare` that do not depend on the temperature, in its order (the temperature's
+    among them, so a call with several bad arguments is refused for the same first one)."""
     engaged, target = transmission.shift_pair(shift)
-    temperature_c = transmission.check_temperature(temperature_c, one=True)
+    transmission.check_temperature(temperature_c, one=True)
     output_speed_rpm = operating._output_speed_rpm(transmission, engaged, target, engine_speed_rpm, vehicle_speed_kmh,
                                                    output_speed_rpm)
     actuator = force_law(transmission, force_profile)
@@ -325,6 +332,29 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
         raise ValueError("flow_changes: only a film that fills and drains in time answers a change of the flow "
                          "(model_variant = 'corrected', the open pack's film = 'dynamic', and the drag model's drag)")
     film_start = cooling.initial_film_state(transmission, target, initial_film)
+    return (engaged, target, output_speed_rpm, actuator, sleeve_force_n, dog_alignment, drag, time_limit_s,
+            open_flow_l_min, changes, dynamic, film_start)
+
+
+def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,
+             sleeve_force_n, force_profile, initial_target_speed_rpm, dog_alignment, drag, engine, time_limit_s,
+             open_flow_l_min=None, flow_changes=(), initial_film="steady"):
+    """Check the arguments of :func:`simulate_shift` (each refusal its own line) and build the run's inputs."""
+    arguments = (shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh, sleeve_force_n,
+                 force_profile, dog_alignment, drag, engine, time_limit_s, open_flow_l_min, flow_changes, initial_film)
+    key = (id(transmission), shift, *arguments[2:-2], initial_film,  # all but the temperature, as simulate_shift's
+           *(flow_changes if isinstance(flow_changes, tuple) else [flow_changes]))
+    plain = _PLAIN_TYPES.issuperset(map(type, key[1:]))  # (a True is never taken for a stored 1)
+    checked = _CHECKED.get(key) if plain else None
+    if checked is None or checked[0] is not transmission:
+        checked = (transmission, *_check_arguments(transmission, *arguments))
+        if plain:
+            if len(_CHECKED) >= _PREPARED_SIZE:
+                _CHECKED.clear()
+            _CHECKED[key] = checked
+    (engaged, target, output_speed_rpm, actuator, sleeve_force_n, dog_alignment, drag, time_limit_s, open_flow_l_min,
+     changes, dynamic, film_start) = checked[1:]
+    temperature_c = transmission.check_temperature(temperature_c, one=True)
     start_flow = (open_flow_l_min if open_flow_l_min is not None
                   else transmission.clutches[cooling.open_pack(transmission, target)[0]].cooling.open_flow(
                       temperature_c, transmission.fluid_model))
@@ -343,7 +373,8 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
     if initial_speed not in notes:  # the fluid and range checks cost more than the engine: once per start speed
         if len(notes) >= _NOTES_PER_MODEL:
             notes.clear()
-        notes[initial_speed] = validity_notes(transmission, model, initial_speed)
+        notes[initial_speed] = _case(transmission, target, engaged, sleeve_speed, temperature_c,
+                                     open_flow_l_min)[4].notes(temperature_c, initial_speed)
     synchroniser = transmission.gear(target).synchroniser
     row_constants = (float(synchroniser.cone_area_mm2), float(model.engine_speed), model.variant == "paper",
                      float(model.target_ratio), *thermal.thermal_constants(synchroniser))
@@ -386,22 +417,54 @@ def _drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open
         _MODELS.move_to_end(key)
         return entry[1:]
     # _prepare checked the temperature and the sleeve speed: the unchecked path builds the model
-    model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
+    case = _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min)
+    template, entries = case[1], case[2]
+    if template.temperature_c == temperature_c:
+        model = template
+    elif entries is None or entries is _UNCHECKED:
+        model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c,
+                                  open_flow_l_min=open_flow_l_min)
+        if entries is _UNCHECKED:  # the case's second temperature: the map is checked on its full build
+            case[2] = fluid_entries(transmission, template, model, open_flow_l_min)
+    else:
+        model = at_temperature(template, transmission, temperature_c, entries, open_flow_l_min)
     try:
         free_wheel = solve_free_wheel(model)
     except NoEquilibriumError as error:
         free_wheel = error
-    _MODELS[key] = entry = (transmission, model, free_wheel, {}, {})
+    _MODELS[key] = entry = (transmission, model, free_wheel, {}, case[3])
     if len(_MODELS) > _MODEL_CACHE_SIZE:
         _MODELS.popitem(last=False)
     return entry[1:]
 
 
+#: What a case fixes whatever the oil's temperature, by ``(id(transmission), target, engaged, sleeve speed, open
+#: flow)``: ``[transmission, its first model, that model's temperature entries (:func:`dctsync.drag_model.fluid_entries`;
+#: None: no fast path; :data:`_UNCHECKED` until a second temperature's full build checks them, so a case run at one
+#: temperature pays no extra build), {force: P at that model's temperature}, its validity plan
+#: (:func:`dctsync.validity.validity_plan`)]``.
+_CASES = OrderedDict()
+_UNCHECKED = object()
+
+
+def _case(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min):
+    key = (id(transmission), target, engaged, sleeve_speed, open_flow_l_min)
+    entry = _CASES.get(key)
+    if entry is not None and entry[0] is transmission:
+        _CASES.move_to_end(key)
+        return entry
+    model = _build_drag_model(transmission, target, engaged, sleeve_speed, temperature_c, open_flow_l_min=open_flow_l_min)
+    _CASES[key] = entry = [transmission, model, _UNCHECKED, {}, validity_plan(transmission, model)]
+    if len(_CASES) > _MODEL_CACHE_SIZE:
+        _CASES.popitem(last=False)
+    return entry
+
+
 def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignment, drag, time_limit_s, actuator,
                 cache: dict, temperature_c, flow_changes=(), initial_film=-1.0) -> np.ndarray:
-    """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the model
-    cache entry's, by force: the entry is one temperature's) when the actuator is the transmission's; the run's
-    slots written afresh."""
+    """:func:`shift_parameters`, the slots the transmission and actuator fix kept in ``cache`` (the case's, by
+    force) when the actuator is the transmission's; the temperature's slot (the cone friction law's, the only
+    one it sets) and the run's slots written afresh."""
     if actuator is not transmission.actuator:
         P = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
                              dog_alignment=dog_alignment, drag=drag, time_limit_s=time_limit_s, actuator=actuator,
@@ -414,6 +477,7 @@ def _parameters(transmission, target, sleeve_speed, sleeve_force_n, dog_alignmen
         cache[sleeve_force_n] = shift_parameters(transmission, target, sleeve_speed, sleeve_force_n=sleeve_force_n,
                                                  actuator=actuator, temperature_c=temperature_c)
     P = cache[sleeve_force_n].copy()
+    P[hybrid.P_MU_FIRST + cone_friction.TEMPERATURE] = temperature_c
     _run_slots(P, dog_alignment, drag, time_limit_s, flow_changes, initial_film)
     return P
 
