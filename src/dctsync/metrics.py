@@ -132,7 +132,7 @@ METRIC_NAMES = (
     "classical_mean_drag_energy_j", "classical_design_time_ratio", "classical_mean_drag_time_ratio",
     "classical_design_energy_ratio", "classical_mean_drag_energy_ratio",
     "engine_speed_after_shift_rpm", "ring_impact_energy_j", "synchronising_force_n", "dog_peak_contact_force_n",
-    "second_bump_ratio", "dog_contact_impulse_n_s",
+    "second_bump_ratio", "dog_contact_impulse_n_s", "dog_speed_kick_rpm", "dog_contact_count", "dog_bounce_count",
 )
 
 
@@ -260,6 +260,10 @@ def _metrics_row(P, C, y, i, outcome, area_mm2, engine_speed, paper, target_rati
     row[42] = C[i, hybrid.C_DOG_PEAK_FORCE]
     row[43] = row[42] / synchronising
     row[44] = C[i, hybrid.C_DOG_IMPULSE]
+    row[45] = C[i, hybrid.C_DOG_KICK] / RPM
+    reached = C[i, hybrid.C_DOG_CONTACT_SEEN] != 0.0  # the tooth tips reached the dog chamfers' apexes
+    row[46] = C[i, hybrid.C_DOG_LANDINGS] if reached else nan
+    row[47] = C[i, hybrid.C_DOG_BOUNCES] if reached else nan
 
 
 #: The values :func:`_engagement_row` returns, in order (its last value is the binding limit's code).

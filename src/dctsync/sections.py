@@ -169,6 +169,20 @@ class Synchroniser(_Section):
     dog_chamfer_friction: float = quantity(0.0, 0.5, "", "Dog-tooth chamfer friction coefficient", ASSUMED)
     dog_window_fraction: float = quantity(0.0, 0.9, "", "Fraction of the tooth pitch a sleeve tooth passes without touching a chamfer",
                                           ASSUMED)
+    # Dog-tooth contact (docs/engine.md, "Compliant dog-tooth contact"): rigid and plastic, or a spring-damper.
+    dog_contact: Literal["rigid", "compliant"] = Field("rigid", description=(
+        "Contact of the sleeve teeth on the dog chamfers: rigid (plastic impacts, the default) or compliant (a "
+        "spring-damper of dog_contact_stiffness_n_um and dog_contact_restitution: force peak, bounces, speed kick)."))
+    dog_contact_stiffness_n_um: float | None = quantity(
+        1.0, 1.0e5, "N/µm", "Normal stiffness of the compliant dog-chamfer contact, all teeth together (derived "
+        "from the teeth when omitted: 14 N/(mm µm) x dog_contact_height_mm x dog_teeth)",
+        "ISO 6336-1 single tooth-pair stiffness 14 N/(mm um) over 0.5-20 mm and 6-200 teeth, with margin",
+        default=None)
+    dog_contact_height_mm: float = quantity(0.2, 20.0, "mm", "Radial height of the line contact of a sleeve tooth "
+                                            "on a dog chamfer", ASSUMED, default=2.0)
+    dog_contact_restitution: float = quantity(0.0, 1.0, "", "Coefficient of restitution of the compliant "
+                                              "dog-chamfer contact (1 elastic, 0 critically damped)",
+                                              "a fraction; 0.5 assumed for oiled steel teeth", default=0.5)
     clash_slip_rpm: float = quantity(1.0, 5000.0, "rpm", "Slip at dog-tooth contact above which the teeth clash", ASSUMED)
     cone_contact_mm: float = quantity(0.1, 20.0, "mm", "Sleeve travel from neutral to cone contact",
                                       "paper eq 20: 2 mm; plausibility, assumed")

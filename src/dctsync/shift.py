@@ -62,7 +62,8 @@ from dctsync.shift_result import (  # noqa: F401  (re-exported: these were dctsy
     undefined_reason,
 )
 from dctsync.surrogate import should_use_surrogate, surrogate_bound, surrogate_model
-from dctsync.synchroniser import _chamfer_force_factors_kernel, _chamfer_torque_kernel, _cone_torque_kernel
+from dctsync.synchroniser import (_chamfer_force_factors_kernel, _chamfer_torque_kernel, _cone_torque_kernel,
+                                  dog_contact_slots)
 from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shift's)
     MAX_RESAMPLED_ROWS,
     PRE_EVENT_NUDGE_S,
@@ -124,6 +125,8 @@ def shift_parameters(transmission: Transmission, target: int, sleeve_speed: floa
     P[hybrid.P_ENGAGE_TRAVEL] = sync.engagement_travel_mm / 1000.0
     force_law_slots(actuator, P)
     cone_friction.friction_slots(sync, temperature_c, P[hybrid.P_MU_FIRST:])
+    P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING], P[hybrid.P_DOG_MAX_STEP] = dog_contact_slots(
+        sync, actuator.sleeve_mass_kg, gear.reflected_inertia_kgm2)
     _run_slots(P, dog_alignment, drag, time_limit_s)
     return P
 

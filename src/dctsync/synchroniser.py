@@ -180,3 +180,57 @@ def unblocks(index_torque_value, drag_torque_toward_unblocking):
     """
     return (check.finite("index_torque_value", index_torque_value)
             + check.finite("drag_torque_toward_unblocking", drag_torque_toward_unblocking)) > 0.0
+
+
+#: Single stiffness of a pair of solid steel spur teeth per unit face width, the conventional value of ISO 6336-1
+#: (method B, c' for a standard basic rack profile) [N/(m m)] (14 N/(mm µm)): the dog teeth's estimate.
+TOOTH_PAIR_STIFFNESS_N_M2 = 14.0e9
+#: Integrator steps per period of the compliant dog contact's undamped oscillation (the largest step in contact):
+#: the sampled force peak is within 1 - cos(π/100) = 5e-4 of the true one.
+STEPS_PER_CONTACT_PERIOD = 100
+
+
+def restitution_damping_ratio(restitution):
+    """Damping ratio ζ of a linear spring-damper contact whose rebound speed is ``restitution`` × the approach speed.
+
+    For a free linear oscillator that touches at zero penetration with speed v and leaves it at zero penetration
+    after half a damped period, ``e = exp(-ζ π / sqrt(1 - ζ²))``, so ``ζ = -ln e / sqrt(π² + ln² e)`` (e.g.
+    Gilardi & Sharf, Mech. Mach. Theory 37, 2002, §3.1); ``e = 0`` is the critically damped limit, ζ = 1.
+    """
+    if restitution <= 0.0:
+        return 1.0
+    log = math.log(restitution)
+    return -log / math.sqrt(math.pi * math.pi + log * log)
+
+
+def dog_contact_slots(sync, mass_kg, inertia_kgm2):
+    """``(axial stiffness [N/m], damping [N s/m], largest step [s])`` of the dog contact; zeros when it is rigid.
+
+    Normal stiffness ``k_n``: ``sync.dog_contact_stiffness_n_um``, or :data:`TOOTH_PAIR_STIFFNESS_N_M2` times the
+    contact height times the teeth (every sleeve tooth lands on its chamfer at once). For an axial penetration δ
+    the flank's normal one is ``δ sin ζ``, and the axial force per normal force is ``a = sin ζ + μ cos ζ``
+    (:func:`_chamfer_force_factors_kernel`): ``k = k_n a sin ζ``. The damping is ``2 ζ_e sqrt(k m_eff)``
+    (:func:`restitution_damping_ratio`) with the mass the penetration sees, ``1/m_eff = 1/m + λ κ / I``
+    (``λ = r/tan ζ`` the sleeve travel per radian, ``κ = r b/a`` the torque per axial force).
+    """
+    if sync.dog_contact == "rigid":
+        return 0.0, 0.0, 0.0
+    if sync.dog_contact_stiffness_n_um is None:
+        normal = TOOTH_PAIR_STIFFNESS_N_M2 * (sync.dog_contact_height_mm / 1000.0) * sync.dog_teeth
+    else:
+        normal = sync.dog_contact_stiffness_n_um * 1.0e6
+    return _dog_contact_kernel(normal, math.radians(sync.dog_chamfer_angle_deg), sync.dog_chamfer_friction,
+                               sync.dog_radius, mass_kg, inertia_kgm2, sync.dog_contact_restitution)
+
+
+def _dog_contact_kernel(normal_stiffness, angle, friction, radius, mass, inertia, restitution):
+    """:func:`dog_contact_slots` from the normal stiffness [N/m], the chamfer angle [rad], its friction, the dog
+    radius [m], the sleeve mass [kg], the reflected inertia [kg m²] and the restitution (the sweeps call it per
+    sample, with the same operations)."""
+    a, b = _chamfer_force_factors_kernel(friction, angle)
+    stiffness = normal_stiffness * a * math.sin(angle)
+    lever = radius / math.tan(angle)
+    effective_mass = 1.0 / (1.0 / mass + lever * radius * b / a / inertia)
+    damping = 2.0 * restitution_damping_ratio(restitution) * math.sqrt(stiffness * effective_mass)
+    period = 2.0 * math.pi * math.sqrt(effective_mass / stiffness)
+    return stiffness, damping, period / STEPS_PER_CONTACT_PERIOD

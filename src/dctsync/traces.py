@@ -100,7 +100,8 @@ def _contact_forces(model, P, C, times, states, phases):
 
     The sleeve's acceleration is the model's own right-hand side at the row, with the chamfer flank of
     the row: in IV the cone's direction (fixed at III's end), in VI the sign of ``v · slip`` (the flank
-    constraint ``v = direction · lambda · slip`` holds from each landing on).
+    constraint ``v = direction · lambda · slip`` holds from each landing on), or with a compliant contact the
+    flank under the tooth tip.
     """
     forces = np.zeros(times.size)
     context = C.copy()
@@ -111,6 +112,8 @@ def _contact_forces(model, P, C, times, states, phases):
         phase = int(phases[row])
         if phase == hybrid.UNBLOCKING:
             context[hybrid.C_DIRECTION] = C[hybrid.C_CONE_DIRECTION]
+        elif phase == hybrid.DOG_INDEXING and P[hybrid.P_DOG_STIFFNESS] > 0.0:  # compliant: the flank under the tip
+            context[hybrid.C_DIRECTION] = 1.0 if hybrid._alignment(y, P, C) < 0.5 else -1.0
         elif phase == hybrid.DOG_INDEXING:
             along = y[hybrid.V] * (y[hybrid.OMEGA] - P[hybrid.P_SLEEVE_SPEED])
             context[hybrid.C_DIRECTION] = np.sign(along) if along != 0.0 else C[hybrid.C_DIRECTION]
@@ -137,6 +140,7 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
     fraction = np.array([hybrid.force_fraction(t, P) for t in integrated])
     cone = np.zeros(times.size)
     index = np.zeros(times.size)
+    contact_force = _contact_forces(model, P, C, integrated, states, phases)
     for phase in (hybrid.SPEED_MATCHING, hybrid.UNBLOCKING, hybrid.DOG_INDEXING):
         rows = phases == phase
         if phase == hybrid.SPEED_MATCHING:
@@ -147,6 +151,8 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
         elif phase == hybrid.UNBLOCKING:
             index[rows] = P[hybrid.P_INDEX] * fraction[rows]
             cone[rows] = np.sign(C[hybrid.C_CONE_DIRECTION]) * index[rows]
+        elif P[hybrid.P_DOG_STIFFNESS] > 0.0:  # compliant: the torque of the contact force of the row
+            index[rows] = P[hybrid.P_R_DOG] * P[hybrid.P_B_DOG] / P[hybrid.P_A_DOG] * contact_force[rows]
         else:
             index[rows] = P[hybrid.P_DOG_INDEX] * fraction[rows]
     per_element = np.zeros((times.size, model.kind.size))
@@ -174,7 +180,7 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
         "cone_torque_nm": cone,
         "index_torque_nm": index,
         "actuator_force_n": P[hybrid.P_FORCE] * fraction,
-        "sleeve_contact_force_n": _contact_forces(model, P, C, integrated, states, phases),
+        "sleeve_contact_force_n": contact_force,
     }
     for i, name in enumerate(COMPONENTS):
         data[f"{name}_nm"] = components[:, i]

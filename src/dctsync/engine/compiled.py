@@ -20,11 +20,13 @@ from dctsync.engine.model import (
     C_REASON,
     C_THETA_ENTRY,
     DID_NOT_FINISH,
+    DOG_INDEXING,
     NEUTRAL,
     N_CONTEXT,
     N_GUARDS,
     N_STATE,
     OMEGA,
+    P_DOG_MAX_STEP,
     P_SLEEVE_SPEED,
     P_START_TIME,
     SPEED_MATCHING,
@@ -216,6 +218,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         growth = MAX_GROWTH
         if phase == NEUTRAL:  # the wait before the shift ends at a known time: stepped to it, not located
             h = min(h, -t)
+        elif phase == DOG_INDEXING and P[P_DOG_MAX_STEP] > 0.0:  # a compliant contact: steps resolve its force
+            h = min(h, P[P_DOG_MAX_STEP])
         while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
             drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,
                              y_new, error)

@@ -144,7 +144,13 @@ P_FLOW_RATES = P_FLOW_TIMES + MAX_FLOW_POINTS
 # The cone friction law (dctsync.cone_friction: its layout, from this slot): the cone torques P_CONE and
 # P_CONE_STATIC are those of cone_friction and cone_static_friction; the law scales them by the mu of the moment.
 P_MU_FIRST = P_FLOW_RATES + MAX_FLOW_POINTS
-N_PARAMS = P_MU_FIRST + law.N_SLOTS
+# The compliant dog-tooth contact (docs/engine.md, "Compliant dog-tooth contact"): its axial stiffness [N/m] (0: the
+# rigid, plastic contact), its damping coefficient [N s/m] and the largest integrator step while a tooth is in
+# contact [s] (a fraction of the contact's period, so that the steps resolve the force peak).
+P_DOG_STIFFNESS = P_MU_FIRST + law.N_SLOTS
+P_DOG_DAMPING = P_DOG_STIFFNESS + 1
+P_DOG_MAX_STEP = P_DOG_STIFFNESS + 2
+N_PARAMS = P_DOG_STIFFNESS + 3
 #: Codes of the force laws in P[P_PROFILE] (the order of dctsync.sections.FORCE_PROFILES).
 CONSTANT_FORCE, RAMP_FORCE, FIRST_ORDER_FORCE, TABLE_FORCE = 0, 1, 2, 3
 
@@ -155,27 +161,38 @@ CONSTANT_FORCE, RAMP_FORCE, FIRST_ORDER_FORCE, TABLE_FORCE = 0, 1, 2, 3
 C_RING_BLOCKED = 16  # phase II: the ring has reached its blocking position (slot 16 + 0 is free)
 C_ENTRY_TIME = 16  # C[16 + phase] = entry time of that phase (phases 1..7), -1 if never entered
 C_GUARD_OFFSET = 24  # C[24 + guard]: a guard armed on its boundary at the phase's entry is measured from there
-C_LANDING_ENERGY = 27  # largest kinetic energy lost in one landing of a sleeve tooth on a dog chamfer [J]
-C_LOCK_ENERGY = 28  # kinetic energy of the slip lost when the teeth lock [J]
-C_RING_IMPACT_ENERGY = 29  # kinetic energy of the sleeve stopped by the ring chamfers, ½ m v² [J]
-C_DOG_IMPULSE = 30  # axial impulse of the dog teeth on the sleeve: landings plus chamfer contact [N s]
-C_DOG_PEAK_FORCE = 31  # largest axial contact force of the dog chamfers on the sleeve in VI [N]
-C_PEAK_POWER = 32  # largest cone friction power in III, T_C |slip| at the force of the instant [W]
+C_LANDING_ENERGY = 28  # largest kinetic energy lost in one landing of a sleeve tooth on a dog chamfer [J]
+C_LOCK_ENERGY = 29  # kinetic energy of the slip lost when the teeth lock [J]
+C_RING_IMPACT_ENERGY = 30  # kinetic energy of the sleeve stopped by the ring chamfers, ½ m v² [J]
+C_DOG_IMPULSE = 31  # axial impulse of the dog teeth on the sleeve: landings plus chamfer contact [N s]
+C_DOG_PEAK_FORCE = 32  # largest axial contact force of the dog chamfers on the sleeve in VI [N]
+C_PEAK_POWER = 33  # largest cone friction power in III, T_C |slip| at the force of the instant [W]
 # The largest |drag| over the stall scan's samples at III's entry, the entry and synchronism included (the
 # samples of _peak_drag from the entry to the sleeve speed; NaN with the clutch's film in time); and the
 # cone torque it was sampled at [N m]
-C_SCAN_PEAK = 33
-C_SCAN_CONE = 34
-C_FILM_ROW = 35  # row of the drag table whose clutch film the state integrates (reflection.film_term_row), or -1
-C_SHIFT_START_SPEED = 36  # target speed when the sleeve starts, t = 0 (after phase 0, if any) [rad/s]
-C_MATCH_START_SPEED = 37  # target speed at III's entry, the start of its peak-drag samples [rad/s]
-N_CONTEXT = 38
+C_SCAN_PEAK = 34
+C_SCAN_CONE = 35
+C_FILM_ROW = 36  # row of the drag table whose clutch film the state integrates (reflection.film_term_row), or -1
+C_SHIFT_START_SPEED = 37  # target speed when the sleeve starts, t = 0 (after phase 0, if any) [rad/s]
+C_MATCH_START_SPEED = 38  # target speed at III's entry, the start of its peak-drag samples [rad/s]
+# The dog-chamfer landings (docs/engine.md, "Compliant dog-tooth contact"): landings of a sleeve tooth on a flank,
+# the bounces off it (compliant contact only), the gear speed kick of the largest magnitude over one landing's
+# impact [rad/s] (rigid: the plastic impact's jump; compliant: the change from touch-down to the largest
+# compression), the gear speed at the touch-down, 1 while a compliant contact is still compressing, and 1 while
+# the tooth flies after a bounce (its next landing or lock is not a first meeting of the teeth).
+C_DOG_LANDINGS = 39
+C_DOG_BOUNCES = 40
+C_DOG_KICK = 41
+C_KICK_START_SPEED = 42
+C_COMPRESSING = 43
+C_IN_BOUNCE = 44
+N_CONTEXT = 45
 
 MAX_APEX_CROSSINGS = 3
 #: At the time limit in speed matching, a net torque toward synchronism below this fraction of the
 #: cone torque means the drag has stalled the gear (reason 9) rather than merely slowed it.
 STALL_FRACTION = 0.01
-N_GUARDS = 3
+N_GUARDS = 4
 #: A guard within this time of its boundary at a phase's entry, at its entry rate, is on the boundary
 #: [s]: far above the event location (1e-12 s) and the drift of the integrated chamfer constraints
 #: (~1e-12 m at ~0.01 m/s), far below any time scale of the engagement (microseconds).
@@ -384,6 +401,11 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
         return 0.0
     cone, _ = cone_and_index(phase, P, C, fraction, slip)
+    compliant = phase == DOG_INDEXING and P[P_DOG_STIFFNESS] > 0.0
+    contact = 0.0
+    if compliant:  # the spring-damper's axial force on the sleeve; its torque on the gear passes the target mesh
+        contact = dog_contact_force(y, P, C)
+        cone = C[C_DIRECTION] * P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG] * contact
     drag = drag_torque(y[OMEGA], cone, phase_film(phase), clutch_film(y, C), P, kind, dk, dc, params, on_idler,
                        target_cone, scratch)
     if phase == NEUTRAL:  # the sleeve waits in neutral; the target side free-wheels
@@ -401,7 +423,11 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[WORK] = P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip)
         out[DRAG_INT] = drag
         out[SLIP_DRAG_INT] = slip * drag
-    else:  # UNBLOCKING or DOG_INDEXING: sleeve travel tied to the relative rotation
+    elif compliant:  # two degrees of freedom, coupled by the contact force only
+        out[X] = y[V]
+        out[V] = (force - P[P_DAMPING] * y[V] - contact) / P[P_MASS]
+        out[OMEGA] = (cone + drag) / P[P_INERTIA]
+    else:  # UNBLOCKING or rigid DOG_INDEXING: sleeve travel tied to the relative rotation
         if phase == UNBLOCKING:
             radius, tangent, a, b = P[P_R_RING], P[P_TAN_RING], P[P_A_RING], P[P_B_RING]
         else:
@@ -422,6 +448,7 @@ def guards(phase, t, y, P, C, out):
     out[0] = t - P[P_TIME_LIMIT]
     out[1] = -1.0
     out[2] = -1.0
+    out[3] = -1.0
     slip = y[OMEGA] - P[P_SLEEVE_SPEED]
     turned = y[THETA] - C[C_THETA_ENTRY]
     if phase == NEUTRAL:
@@ -446,6 +473,8 @@ def guards(phase, t, y, P, C, out):
         q = C[C_DIRECTION] * turned
         out[1] = q - C[C_Q_TARGET]
         out[2] = C[C_Q_MIN] - q
+        if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the largest compression, then the separation
+            out[3] = -_penetration_rate(y, P, C) if C[C_COMPRESSING] != 0.0 else -_penetration(y, P, C)
     elif phase == ENGAGEMENT:
         out[1] = y[X] - C[C_X_END]
     for i in range(N_GUARDS):
@@ -468,6 +497,31 @@ def _flank_depth(alignment, P):
     """
     from_apex = min(abs(0.5 - alignment), 0.5 - P[P_WINDOW_HALF])
     return P[P_R_DOG] / P[P_TAN_DOG] * from_apex * P[P_PITCH]
+
+
+@numba.njit(cache=True)
+def _penetration(y, P, C):
+    """Axial penetration of the sleeve tooth tip into the dog-chamfer flank under it [m] (phase V's landing guard)."""
+    return y[X] - P[P_X_DOG] - _flank_depth(_alignment(y, P, C), P)
+
+
+@numba.njit(cache=True)
+def _penetration_rate(y, P, C):
+    """Rate of :func:`_penetration` on the flank of ``C[C_DIRECTION]`` [m/s]: ``v - λ d slip``, ``λ = r/tan ζ``."""
+    return y[V] - P[P_R_DOG] / P[P_TAN_DOG] * C[C_DIRECTION] * (y[OMEGA] - P[P_SLEEVE_SPEED])
+
+
+@numba.njit(cache=True)
+def dog_contact_force(y, P, C):
+    """Axial force of a compliant dog-chamfer flank on the sleeve [N], positive against its travel.
+
+    A linear spring-damper (Kelvin–Voigt) on the axial penetration δ of the tooth tip into the flank:
+    ``k δ + c dδ/dt`` (``P[P_DOG_STIFFNESS]``, ``P[P_DOG_DAMPING]``, set by :func:`dctsync.synchroniser.dog_contact_slots`
+    from the tooth stiffness and the restitution coefficient). The contact ends where δ returns to zero (the
+    relation between c and the restitution holds there), so its force may pull briefly before a bounce, as the
+    linear model's does (Goldsmith; Gilardi & Sharf, Mech. Mach. Theory 37, 2002).
+    """
+    return P[P_DOG_STIFFNESS] * _penetration(y, P, C) + P[P_DOG_DAMPING] * _penetration_rate(y, P, C)
 
 
 # _finish and _enter are inlined: called with constants (a Literal[int] each to numba), each call site
@@ -502,9 +556,13 @@ def _land_on_dog_teeth(t, y, P, C):
     half = P[P_WINDOW_HALF]
     slip = y[OMEGA] - P[P_SLEEVE_SPEED]
     alignment = _alignment(y, P, C)
+    # A tooth that bounced off a compliant flank has met the teeth already: its next landing or lock is no first
+    # meeting, and the clash threshold does not apply to it.
+    first_meeting = C[C_IN_BOUNCE] == 0.0
+    C[C_IN_BOUNCE] = 0.0
     if alignment <= half or alignment >= 1.0 - half:
-        return _lock(t, y, P, C, bool(True))
-    if abs(slip) > P[P_CLASH_SLIP]:
+        return _lock(t, y, P, C, bool(first_meeting))
+    if first_meeting and abs(slip) > P[P_CLASH_SLIP]:
         return _finish(C, t, CLASH, 12)
     if abs(alignment - 0.5) < 1e-12:
         direction = 1.0 if slip >= 0.0 else -1.0
@@ -516,6 +574,14 @@ def _land_on_dog_teeth(t, y, P, C):
     C[C_Q_TARGET] = (0.5 - half) * pitch - from_apex
     C[C_Q_MIN] = -from_apex
     C[C_DIRECTION] = direction
+    C[C_DOG_LANDINGS] += 1.0
+    if np.isnan(C[C_DOG_IMPULSE]):
+        C[C_DOG_IMPULSE] = 0.0
+    if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the tooth touches down; the contact force takes it from here
+        C[C_COMPRESSING] = 1.0
+        C[C_KICK_START_SPEED] = y[OMEGA]
+        C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
+        return _enter(DOG_INDEXING, t, y, C)
     # Plastic impact onto the flank: keep the generalised momentum along the constraint.
     inertia, mass = P[P_INERTIA], P[P_MASS]
     lever = P[P_R_DOG] / P[P_TAN_DOG]
@@ -524,13 +590,45 @@ def _land_on_dog_teeth(t, y, P, C):
     after = 0.5 * (inertia + mass * lever * lever) * rate * rate
     if not before - after <= C[C_LANDING_ENERGY]:  # the largest landing so far (NaN before the first)
         C[C_LANDING_ENERGY] = before - after
-    if np.isnan(C[C_DOG_IMPULSE]):
-        C[C_DOG_IMPULSE] = 0.0
     C[C_DOG_IMPULSE] += mass * (y[V] - lever * rate)  # the axial momentum the plastic landing removes
+    _record_kick(P[P_SLEEVE_SPEED] + direction * rate - y[OMEGA], C)
     y[OMEGA] = P[P_SLEEVE_SPEED] + direction * rate
     y[V] = lever * rate
     C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
     return _enter(DOG_INDEXING, t, y, C)
+
+
+@numba.njit(cache=True)
+def _record_kick(kick, C):
+    """Keep the gear speed kick of one landing [rad/s] if it is the largest in magnitude so far."""
+    if not abs(kick) <= abs(C[C_DOG_KICK]):  # NaN before the first
+        C[C_DOG_KICK] = kick
+
+
+@numba.njit(cache=True)
+def _compliant_contact_event(guard, t, y, P, C):
+    """A guard of the compliant dog contact fired in VI (or the phase ends while it compresses); the next phase.
+
+    While the tooth compresses the flank, every exit records the landing's speed kick. Guard 3 is the largest
+    compression (the contact goes on, re-entered with the flank's travel measured from here) or, after it, the
+    separation: the tooth bounces off into free flight (phase V) until it lands again. Guards 1 and 2 are left
+    to the rigid contact's transitions (-1 returned).
+    """
+    if C[C_COMPRESSING] != 0.0:
+        _record_kick(y[OMEGA] - C[C_KICK_START_SPEED], C)
+        if guard == 3:
+            C[C_COMPRESSING] = 0.0
+            q = C[C_DIRECTION] * (y[THETA] - C[C_THETA_ENTRY])
+            C[C_Q_TARGET] -= q
+            C[C_Q_MIN] -= q
+            C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
+            return _enter(DOG_INDEXING, t, y, C)
+    C[C_COMPRESSING] = 0.0
+    if guard == 3:
+        C[C_DOG_BOUNCES] += 1.0
+        C[C_IN_BOUNCE] = 1.0
+        return _enter(TO_DOG, t, y, C)
+    return -1
 
 
 @numba.njit(cache=True)
@@ -609,6 +707,7 @@ def start(y, P, C, initial_speed, params, n_elements):
     C[C_DOG_PEAK_FORCE] = np.nan
     C[C_PEAK_POWER] = np.nan
     C[C_SCAN_PEAK] = np.nan
+    C[C_DOG_KICK] = np.nan
     t0 = min(P[P_START_TIME], 0.0)
     finite = np.isfinite(initial_speed)
     for i in range(N_PARAMS):
@@ -788,6 +887,10 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         return _land_on_dog_teeth(t, y, P, C)
     if phase == DOG_INDEXING:
         C[C_MAX_SLIP_AFTER] = max(C[C_MAX_SLIP_AFTER], abs(slip))
+        if P[P_DOG_STIFFNESS] > 0.0 and guard != 0:
+            nxt = _compliant_contact_event(guard, t, y, P, C)
+            if nxt >= 0:
+                return nxt
         if guard == 1:
             return _lock(t, y, P, C, bool(False))
         # Pushed back over the apex: the tip is on the apex. Where the neighbouring flank falls away

@@ -14,10 +14,12 @@ from dctsync.engine.model import (
     C_END_TIME,
     C_REASON,
     DID_NOT_FINISH,
+    DOG_INDEXING,
     NEUTRAL,
     N_CONTEXT,
     N_GUARDS,
     N_STATE,
+    P_DOG_MAX_STEP,
     P_START_TIME,
     P_TIME_LIMIT,
     guards,
@@ -27,7 +29,8 @@ from dctsync.engine.model import (
     transition,
 )
 
-MAX_PHASES = 64
+#: Phases a run may enter; a compliant dog contact enters two per bounce (the compliant contact and the flight).
+MAX_PHASES = 1024
 
 
 def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records=None, method="DOP853"):
@@ -75,9 +78,11 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records=None
     time_limit = float(P[P_TIME_LIMIT])
     for _ in range(MAX_PHASES):
         waiting = phase == NEUTRAL  # the wait before the shift ends at a known time, t = 0: integrated to it
+        # a compliant dog contact: the steps resolve its force (as the compiled engine's)
+        max_step = float(P[P_DOG_MAX_STEP]) if phase == DOG_INDEXING and P[P_DOG_MAX_STEP] > 0.0 else np.inf
         try:
             solution = solve_ivp(right_hand_side, (t, 0.0 if waiting else time_limit + 1.0), y.copy(), method=method,
-                                 rtol=rtol, atol=atol, events=None if waiting else events)
+                                 rtol=rtol, atol=atol, events=None if waiting else events, max_step=max_step)
         except FloatingPointError:
             return finish(DID_NOT_FINISH, 10)
         if waiting:
