@@ -401,11 +401,11 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
         return 0.0
     cone, _ = cone_and_index(phase, P, C, fraction, slip)
+    # A compliant contact: the spring-damper's axial force on the sleeve and its torque on the gear. The target mesh
+    # is loaded by the dog torque of the rigid contact as before (cone_and_index): its load-dependent loss takes no
+    # share of the impact's force peak, which the rigid model's impulse does not pass either (its limit).
     compliant = phase == DOG_INDEXING and P[P_DOG_STIFFNESS] > 0.0
-    contact = 0.0
-    if compliant:  # the spring-damper's axial force on the sleeve; its torque on the gear passes the target mesh
-        contact = dog_contact_force(y, P, C)
-        cone = C[C_DIRECTION] * P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG] * contact
+    contact = dog_contact_force(y, P, C) if compliant else 0.0
     drag = drag_torque(y[OMEGA], cone, phase_film(phase), clutch_film(y, C), P, kind, dk, dc, params, on_idler,
                        target_cone, scratch)
     if phase == NEUTRAL:  # the sleeve waits in neutral; the target side free-wheels
@@ -426,7 +426,7 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
     elif compliant:  # two degrees of freedom, coupled by the contact force only
         out[X] = y[V]
         out[V] = (force - P[P_DAMPING] * y[V] - contact) / P[P_MASS]
-        out[OMEGA] = (cone + drag) / P[P_INERTIA]
+        out[OMEGA] = (C[C_DIRECTION] * P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG] * contact + drag) / P[P_INERTIA]
     else:  # UNBLOCKING or rigid DOG_INDEXING: sleeve travel tied to the relative rotation
         if phase == UNBLOCKING:
             radius, tangent, a, b = P[P_R_RING], P[P_TAN_RING], P[P_A_RING], P[P_B_RING]

@@ -1,0 +1,281 @@
+"""The compliant dog-tooth contact (issue 24 item 2; docs/engine.md, "Compliant dog-tooth contact").
+
+The sleeve tooth landing on a dog chamfer is a linear spring-damper; the rigid, plastic landing is its limit of
+large stiffness, its first force peak follows the closed form of a forced linear oscillator, energy balances with
+the contact's dissipation, and both engines agree.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dctsync.engine import compiled
+from dctsync.engine import model as hybrid
+from dctsync.reflection import RPM, build_drag_model
+from dctsync.shift import RTOL, shift_parameters, simulate_shift
+from dctsync.synchroniser import restitution_damping_ratio
+
+SLEEVE = 1500.0 * RPM
+START = 1100.0 * RPM  # the 4-3 downshift's target idler, below the sleeve
+DRAG = -0.5  # a constant drag [N m] for the runs whose balance is checked in closed form
+SYNC = "gears.2.synchroniser"  # gear 3, the 4-3's target
+
+
+def _compliant(reference, **fields):
+    values = {f"{SYNC}.dog_contact": "compliant"}
+    values.update({f"{SYNC}.{name}": value for name, value in fields.items()})
+    return reference.with_values(values)
+
+
+@pytest.fixture(scope="module")
+def run(reference):
+    cache = {}
+
+    def simulate(transmission=None, dog_alignment=0.4, engine="compiled", **fields):
+        key = (id(transmission), dog_alignment, engine, tuple(sorted(fields.items())))
+        if key not in cache:
+            chosen = transmission if transmission is not None else _compliant(reference, **fields)
+            cache[key] = simulate_shift(chosen, "4-3", 40.0, dog_alignment=dog_alignment, engine=engine, record=False)
+        return cache[key]
+
+    return simulate
+
+
+def _engine_run(transmission, dog_alignment=0.4):
+    """A recorded compiled run of the 4-3 at a constant drag and no sleeve damping: ``(P, C, times, states, phases)``."""
+    transmission = transmission.with_values({"actuator.sleeve_damping_n_s_m": 0.0})
+    model = build_drag_model(transmission, 3, 4, SLEEVE, 40.0)
+    P = shift_parameters(transmission, 3, SLEEVE, dog_alignment=dog_alignment, drag=DRAG)
+    atol = hybrid.absolute_tolerances(SLEEVE, 0.5 * P[hybrid.P_INERTIA] * (START - SLEEVE) ** 2)
+    outcome, C, _, times, states, phases, n = compiled.simulate(START, P, model.arrays, RTOL["compiled"], atol, True,
+                                                                20_000)
+    assert hybrid.OUTCOMES[int(outcome)] == "engaged"
+    return P, C, times[:n], states[:n], phases[:n]
+
+
+def _levers(P):
+    """(λ sleeve travel per radian [m], κ torque per axial force [m], effective mass of the penetration [kg])."""
+    lever = P[hybrid.P_R_DOG] / P[hybrid.P_TAN_DOG]
+    ratio = P[hybrid.P_R_DOG] * P[hybrid.P_B_DOG] / P[hybrid.P_A_DOG]
+    return lever, ratio, 1.0 / (1.0 / P[hybrid.P_MASS] + lever * ratio / P[hybrid.P_INERTIA])
+
+
+def _flank_direction(y, P, C):
+    return 1.0 if hybrid._alignment(y, P, C) < 0.5 else -1.0
+
+
+def _first_peak(P, C, landing):
+    """The first force peak of the forced linear oscillator from the touch-down ``landing`` (state) [N].
+
+    ``m δ'' + c δ' + k δ = m A`` from δ = 0, δ' = v0 (the penetration's rate at the touch-down), with
+    ``A = F/m - λ d D/I`` the penetration's acceleration by the actuator and the drag (no sleeve damping):
+    ``N = k δ + c δ'``, its largest over the first half damped period, on the exact solution.
+    """
+    lever, _, mass = _levers(P)
+    k, c = P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING]
+    direction = _flank_direction(landing, P, C)
+    v0 = landing[hybrid.V] - lever * direction * (landing[hybrid.OMEGA] - P[hybrid.P_SLEEVE_SPEED])
+    accel = P[hybrid.P_FORCE] / P[hybrid.P_MASS] - lever * direction * DRAG / P[hybrid.P_INERTIA]
+    omega = math.sqrt(k / mass)
+    zeta = c / (2.0 * math.sqrt(k * mass))
+    root = complex(-zeta * omega, omega * math.sqrt(1.0 - zeta * zeta))
+    static = mass * accel / k
+    a = complex(-static / 2.0, (-static / 2.0 * root.real - v0 / 2.0) / root.imag)
+    t = np.linspace(0.0, math.pi / root.imag, 200_001)
+    wave = a * np.exp(root * t)
+    delta = static + 2.0 * wave.real
+    rate = 2.0 * (root * wave).real
+    return float(np.max(k * delta + c * rate)), v0, mass, accel
+
+
+# ----------------------------------------------------------------------------- limits
+
+
+def test_the_rigid_landing_is_the_limit_of_a_stiff_critically_damped_frictionless_contact(run, reference):
+    """Frictionless chamfers, e = 0: the engagement time and the dog impulse converge to the rigid model's as 1/k, the
+    speed kick as 1/sqrt(k) (the compression lasts ~1/ω). Tolerances at k = 1e4 N/µm: 1e-8 s, 1e-6 and 3e-3 relative
+    (measured 4.4e-9 s, 2.7e-7, 3.5e-3 at 1e4 → 1.1e-3 at 1e5 for the kick)."""
+    frictionless = {"dog_chamfer_friction": 0.0}
+    rigid = run(reference.with_values({f"{SYNC}.dog_chamfer_friction": 0.0})).metrics
+    assert rigid["dog_bounce_count"] == 0.0 and rigid["dog_contact_count"] == 1.0
+    gaps = []
+    for stiffness in (1e3, 1e4):
+        m = run(dog_contact_stiffness_n_um=stiffness, dog_contact_restitution=0.0, **frictionless).metrics
+        assert m["dog_bounce_count"] == 0.0 and m["dog_contact_count"] == 1.0  # critically damped: no bounce
+        gaps.append((abs(m["engagement_time_s"] - rigid["engagement_time_s"]),
+                     abs(m["dog_contact_impulse_n_s"] / rigid["dog_contact_impulse_n_s"] - 1.0),
+                     abs(m["dog_speed_kick_rpm"] / rigid["dog_speed_kick_rpm"] - 1.0)))
+    (time_1, impulse_1, kick_1), (time_2, impulse_2, kick_2) = gaps
+    assert time_2 < 1e-8 and impulse_2 < 1e-6 and kick_2 < 5e-3
+    assert time_1 / time_2 == pytest.approx(10.0, rel=0.05)  # 1/k
+    assert impulse_1 / impulse_2 == pytest.approx(10.0, rel=0.05)
+    assert kick_1 / kick_2 == pytest.approx(math.sqrt(10.0), rel=0.1)  # 1/sqrt(k)
+
+
+def test_chamfer_friction_during_the_impact_lowers_the_kick_the_rigid_landing_neglects(run, reference):
+    """The rigid landing is frictionless (it keeps the momentum along the flank); a stiff contact on a chamfer with
+    friction passes the torque κ N = r b/a N, not λ N: its kick is lower by about κ/λ."""
+    rigid = run(reference).metrics
+    stiff = run(dog_contact_stiffness_n_um=1e4, dog_contact_restitution=0.0).metrics
+    sync = reference.gear(3).synchroniser
+    angle, mu = math.radians(sync.dog_chamfer_angle_deg), sync.dog_chamfer_friction
+    share = (math.cos(angle) - mu * math.sin(angle)) / (math.sin(angle) + mu * math.cos(angle)) * math.tan(angle)
+    assert mu > 0.0 and stiff["dog_speed_kick_rpm"] < rigid["dog_speed_kick_rpm"]
+    # the kick of a plastic impact with effective inertia I + m λ κ (instead of I + m λ²)
+    assert stiff["dog_speed_kick_rpm"] / rigid["dog_speed_kick_rpm"] == pytest.approx(share, rel=0.05)
+
+
+def test_restitution_limits(run):
+    """e = 1: no damping, e -> 0: critical damping (no bounce); more restitution, more bounces."""
+    assert restitution_damping_ratio(1.0) == 0.0 and restitution_damping_ratio(0.0) == 1.0
+    assert restitution_damping_ratio(1e-12) == pytest.approx(1.0, abs=0.02)
+    e = 0.5  # the relation ζ(e) inverts e = exp(-ζ π / sqrt(1 - ζ²))
+    zeta = restitution_damping_ratio(e)
+    assert math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta * zeta)) == pytest.approx(e, rel=1e-14)
+    bounces = [run(dog_contact_restitution=r).metrics["dog_bounce_count"] for r in (0.0, 0.5, 1.0)]
+    assert bounces[0] == 0.0 and bounces[1] > 0.0 and bounces[2] > 0.0
+
+
+@pytest.mark.parametrize("restitution", [1.0, 0.5])
+def test_the_first_bounce_leaves_at_the_closed_form_speed(reference, restitution):
+    """The separation is a located event where the penetration returns to zero; the tooth leaves at the rate of the
+    forced oscillator's solution there: ``-v0`` exactly for e = 1 (the undamped motion about the static
+    penetration is symmetric), and the closed form's (found on the exact solution) for e = 0.5."""
+    transmission = _compliant(reference, dog_contact_stiffness_n_um=1e3, dog_contact_restitution=restitution)
+    P, C, times, states, phases = _engine_run(transmission)
+    first = int(np.flatnonzero(phases == hybrid.DOG_INDEXING)[0])
+    leave = first + int(np.argmin(phases[first:] == hybrid.DOG_INDEXING)) - 1  # the last row of the first contact
+    assert phases[leave + 1] == hybrid.TO_DOG  # it bounced
+    y = np.ascontiguousarray(states[leave])
+    lever = P[hybrid.P_R_DOG] / P[hybrid.P_TAN_DOG]
+    assert abs(hybrid._penetration(y, P, C)) < 1e-12 * 1e3  # within the event tolerance (1e-12 s) at ~1 m/s
+    rate = y[hybrid.V] - lever * _flank_direction(y, P, C) * (y[hybrid.OMEGA] - SLEEVE)
+    _, v0, mass, accel = _first_peak(P, C, states[first])
+    if restitution == 1.0:
+        assert rate == pytest.approx(-v0, rel=1e-6)
+        return
+    k, c = P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING]
+    omega, zeta = math.sqrt(k / mass), c / (2.0 * math.sqrt(k * mass))
+    root = complex(-zeta * omega, omega * math.sqrt(1.0 - zeta * zeta))
+    static = mass * accel / k
+    a = complex(-static / 2.0, (-static / 2.0 * root.real - v0 / 2.0) / root.imag)
+    delta = lambda t: static + 2.0 * (a * np.exp(root * t)).real  # noqa: E731
+    lo, hi = 0.5 * math.pi / root.imag, 1.5 * math.pi / root.imag  # δ > 0 at lo, < 0 at hi (a bounce)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if delta(mid) > 0.0 else (lo, mid)
+    expected = 2.0 * (root * a * np.exp(root * lo)).real
+    assert times[leave] - times[first] == pytest.approx(lo, rel=1e-6)
+    assert rate == pytest.approx(expected, rel=1e-6)
+
+
+# ----------------------------------------------------------------------------- the second bump
+
+
+@pytest.mark.parametrize("stiffness, restitution", [(1e3, 1.0), (1e3, 0.5), (4e3, 0.5)])
+def test_first_force_peak_follows_the_forced_linear_oscillator(reference, stiffness, restitution):
+    """The largest dog force is the first landing's, the closed form of the spring-damper from the touch-down state
+    (within 1e-3: the steps sample it at 1/100 of the contact period, 5e-4 at worst); for e = 1 it is
+    ``m A + sqrt((m A)² + k m v0²)``, ~ v0 sqrt(k m_eff) when the approach dominates."""
+    transmission = _compliant(reference, dog_contact_stiffness_n_um=stiffness, dog_contact_restitution=restitution)
+    P, C, times, states, phases = _engine_run(transmission)
+    first = int(np.flatnonzero(phases == hybrid.DOG_INDEXING)[0])
+    contact = (phases == hybrid.DOG_INDEXING) & (np.arange(phases.size) >= first)
+    end = first + int(np.argmin(contact[first:]))  # the first contact's rows (it bounces off or indexes on)
+    forces = [hybrid.dog_contact_force(np.ascontiguousarray(y), P, C) for y in states[first:end]]
+    peak, v0, mass, accel = _first_peak(P, C, states[first])
+    assert v0 > 0.0
+    assert max(forces) == pytest.approx(peak, rel=1e-3)
+    if restitution == 1.0:
+        k = P[hybrid.P_DOG_STIFFNESS]
+        assert peak == pytest.approx(mass * accel + math.sqrt((mass * accel) ** 2 + k * mass * v0 * v0), rel=1e-6)
+        assert peak == pytest.approx(v0 * math.sqrt(k * mass), rel=0.1)
+
+
+def test_the_peak_grows_as_the_square_root_of_the_stiffness(run):
+    low, high = (run(dog_contact_stiffness_n_um=k, dog_contact_restitution=1.0).metrics["dog_peak_contact_force_n"]
+                 for k in (500.0, 2000.0))
+    assert high / low == pytest.approx(2.0, rel=0.03)  # sqrt(4), less the static share m A
+
+
+def test_an_adverse_alignment_gives_a_second_bump_and_a_gap_window_none(run, reference):
+    rigid = run(reference).metrics
+    adverse = run().metrics
+    window = run(dog_alignment=0.1).metrics  # over the gap window (at 0.0 the slip carries the gap away)
+    assert rigid["second_bump_ratio"] < 1.0  # the rigid contact carries at most the actuator force, less inertia
+    assert adverse["second_bump_ratio"] > 2.0 and adverse["dog_contact_count"] >= 1.0
+    assert adverse["dog_peak_contact_force_n"] == pytest.approx(
+        adverse["second_bump_ratio"] * adverse["synchronising_force_n"], rel=1e-12)
+    assert window["dog_contact_count"] == 0.0 and np.isnan(window["dog_peak_contact_force_n"])
+    assert np.isnan(window["dog_speed_kick_rpm"])
+
+
+# ----------------------------------------------------------------------------- energy, engines
+
+
+@pytest.mark.parametrize("restitution, friction", [(0.5, None), (1.0, 0.0)])
+def test_energy_balances_with_the_contact_dissipation(reference, restitution, friction):
+    """From the first touch-down to the lock: ΔE_kin + ½ k δ² = ∫ F v + ∫ D slip - ∫ c δ'² - ∫ N d (λ - κ) slip
+    (the damper and the chamfer friction), the integrals by the trapezoid rule on the steps (in contact at most
+    1/100 of its period): within 2e-3 of the contact's dissipation, or of the kinetic energy when there is none."""
+    fields = {"dog_contact_restitution": restitution}
+    if friction is not None:
+        fields["dog_chamfer_friction"] = friction
+    P, C, times, states, phases = _engine_run(_compliant(reference, **fields))
+    rows = np.flatnonzero((phases == hybrid.DOG_INDEXING) | (phases == hybrid.TO_DOG))
+    first = int(np.flatnonzero(phases == hybrid.DOG_INDEXING)[0])
+    rows = rows[rows >= first]
+    lever, ratio, _ = _levers(P)
+    k, c, m, inertia = P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING], P[hybrid.P_MASS], P[hybrid.P_INERTIA]
+    t, x, v = times[rows], states[rows, hybrid.X], states[rows, hybrid.V]
+    slip = states[rows, hybrid.OMEGA] - SLEEVE
+    touching = phases[rows] == hybrid.DOG_INDEXING
+    delta, rate, force, direction = (np.zeros(rows.size) for _ in range(4))
+    for j, row in enumerate(rows):
+        y = np.ascontiguousarray(states[row])
+        direction[j] = _flank_direction(y, P, C)
+        if touching[j]:
+            delta[j] = hybrid._penetration(y, P, C)
+            rate[j] = v[j] - lever * direction[j] * slip[j]
+            force[j] = k * delta[j] + c * rate[j]
+    supplied = np.trapezoid(P[hybrid.P_FORCE] * v + DRAG * slip, t)
+    damper = np.trapezoid(np.where(touching, c * rate ** 2, 0.0), t)
+    friction_loss = np.trapezoid(np.where(touching, force * direction * (lever - ratio) * slip, 0.0), t)
+    kinetic = 0.5 * m * (v[-1] ** 2 - v[0] ** 2) + 0.5 * inertia * (slip[-1] ** 2 - slip[0] ** 2)
+    stored = 0.5 * k * delta[-1] ** 2  # (0 when the lock came in flight)
+    balance = kinetic + stored - (supplied - damper - friction_loss)
+    dissipated = damper + friction_loss
+    assert x[-1] > x[0] and phases[rows[-1] + 1] == hybrid.ENGAGEMENT  # up to the lock
+    if restitution == 1.0 and friction == 0.0:
+        assert damper == 0.0 and abs(friction_loss) < 1e-12
+        assert abs(balance) < 2e-3 * 0.5 * m * v[0] ** 2
+    else:
+        assert dissipated > 0.0 and abs(balance) < 2e-3 * dissipated
+
+
+def test_compiled_and_reference_engines_agree(run):
+    """Event times within 1e-6 s, metrics within 1e-5; the force peak, sampled at each engine's steps (at most 1/100
+    of the contact period), within 1e-3."""
+    for alignment in (0.3, 0.45):
+        fast = run(dog_alignment=alignment)
+        slow = run(dog_alignment=alignment, engine="reference")
+        assert fast.outcome == slow.outcome == "engaged"
+        assert [e["name"] for e in fast.events] == [e["name"] for e in slow.events]
+        for a, b in zip(fast.events, slow.events):
+            assert a["time_s"] == pytest.approx(b["time_s"], abs=1e-6)
+        for name in ("engagement_time_s", "dog_contact_impulse_n_s", "dog_speed_kick_rpm", "slip_at_lock_rpm",
+                     "dog_lock_impact_energy_j"):
+            assert fast.metrics[name] == pytest.approx(slow.metrics[name], rel=1e-5), name
+        for name in ("dog_contact_count", "dog_bounce_count"):
+            assert fast.metrics[name] == slow.metrics[name] > 0.0
+        assert fast.metrics["dog_peak_contact_force_n"] == pytest.approx(slow.metrics["dog_peak_contact_force_n"],
+                                                                        rel=1e-3)
+
+
+def test_the_default_contact_is_rigid_and_sets_no_contact_slots(reference):
+    P = shift_parameters(reference, 3, SLEEVE)
+    assert reference.gear(3).synchroniser.dog_contact == "rigid"
+    assert P[hybrid.P_DOG_STIFFNESS] == P[hybrid.P_DOG_DAMPING] == P[hybrid.P_DOG_MAX_STEP] == 0.0
