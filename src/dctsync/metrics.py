@@ -137,7 +137,7 @@ METRIC_NAMES = (
 
 
 #: Metrics of the dog-chamfer contact (phase VI): undefined when the teeth passed through the gap window.
-DOG_CONTACT_METRICS = ("dog_peak_contact_force_n", "second_bump_ratio", "dog_contact_impulse_n_s")
+DOG_CONTACT_METRICS = ("dog_peak_contact_force_n", "second_bump_ratio", "dog_contact_impulse_n_s", "dog_speed_kick_rpm")
 #: Columns of the metrics rows that the thermal limits and the engagement row read.
 _WORK, _SPECIFIC_WORK, _MEAN_POWER, _PEAK_POWER, _MATCHING = (METRIC_NAMES.index(name) for name in (
     "cone_friction_work_j", "specific_friction_work_j_mm2", "mean_friction_power_w_mm2", "peak_friction_power_w_mm2",
