@@ -279,3 +279,22 @@ def test_the_default_contact_is_rigid_and_sets_no_contact_slots(reference):
     P = shift_parameters(reference, 3, SLEEVE)
     assert reference.gear(3).synchroniser.dog_contact == "rigid"
     assert P[hybrid.P_DOG_STIFFNESS] == P[hybrid.P_DOG_DAMPING] == P[hybrid.P_DOG_MAX_STEP] == 0.0
+
+
+def test_the_sweeps_parameter_rows_carry_the_compliant_contact(reference):
+    """The batch's rows (sweeps, sizing) equal shift_parameters' for a compliant contact, fields varied per sample."""
+    from dctsync.sweep import batch
+
+    transmission = _compliant(reference)
+    values = {"dog_chamfer_angle_deg": [55.0, 61.5], "dog_teeth": [30.0, 40.0], "dog_chamfer_friction": [0.05, 0.12],
+              "dog_contact_height_mm": [1.5, 3.0], "dog_contact_restitution": [0.2, 0.9], "dog_pitch_diameter_mm": [110.0, 125.0]}
+    overrides = {("synchroniser", name): np.array(v) for name, v in values.items()}
+    overrides[("actuator", "sleeve_mass_kg")] = np.array([0.3, 0.6])
+    P = batch.parameter_matrix(transmission, 3, SLEEVE, np.array([380.0, 420.0]), np.array([0.1, 0.9]), 0.5, overrides)
+    for i in range(2):
+        updates = {f"{SYNC}.{name}": v[i] for name, v in values.items()}
+        updates["actuator.sleeve_mass_kg"] = overrides[("actuator", "sleeve_mass_kg")][i]
+        expected = shift_parameters(transmission.with_values(updates), 3, SLEEVE, sleeve_force_n=[380.0, 420.0][i],
+                                    dog_alignment=[0.1, 0.9][i])
+        assert expected[hybrid.P_DOG_STIFFNESS] > 0.0
+        assert np.array_equal(P[i], expected)

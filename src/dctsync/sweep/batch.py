@@ -258,7 +258,7 @@ def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_
 FAST_SYNCHRONISER_FIELDS = frozenset({
     "cone_friction", "cone_static_friction", "chamfer_friction", "dog_chamfer_friction", "dog_window_fraction",
     "clash_slip_rpm", "engagement_travel_mm", "dog_chamfer_angle_deg", "dog_teeth", "cone_angle_deg",
-    "dog_pitch_diameter_mm",
+    "dog_pitch_diameter_mm", "dog_contact_height_mm", "dog_contact_restitution",
 })
 #: Actuator fields, likewise.
 FAST_ACTUATOR_FIELDS = frozenset({"sleeve_mass_kg", "sleeve_damping_n_s_m", "sleeve_force_n", "dead_time_s", "rise_time_s",
