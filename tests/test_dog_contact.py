@@ -131,6 +131,9 @@ def test_chamfer_friction_during_the_impact_lowers_the_kick_the_rigid_landing_ne
 def test_restitution_limits(run):
     """e = 1: no damping, e -> 0: critical damping (no bounce); more restitution, more bounces."""
     assert restitution_damping_ratio(1.0) == 0.0 and restitution_damping_ratio(0.0) == 1.0
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="restitution"):
+            restitution_damping_ratio(bad)
     assert restitution_damping_ratio(1e-12) == pytest.approx(1.0, abs=0.02)
     e = 0.5  # the relation ζ(e) inverts e = exp(-ζ π / sqrt(1 - ζ²))
     zeta = restitution_damping_ratio(e)
@@ -298,3 +301,18 @@ def test_the_sweeps_parameter_rows_carry_the_compliant_contact(reference):
                                     dog_alignment=[0.1, 0.9][i])
         assert expected[hybrid.P_DOG_STIFFNESS] > 0.0
         assert np.array_equal(P[i], expected)
+
+
+def test_the_trace_and_the_plot_show_the_second_bump(reference, tmp_path):
+    """The trace's contact force (the plot's) peaks at the metric; the figure is written."""
+    from dctsync.plots.engagement import engagement_figure
+
+    result = simulate_shift(_compliant(reference), "4-3", 40.0, dog_alignment=0.4)
+    trace = result.trace
+    indexing = trace["phase"] == "VI"
+    assert trace.loc[indexing, "sleeve_contact_force_n"].max() == pytest.approx(
+        result.metrics["dog_peak_contact_force_n"], rel=1e-9)
+    assert result.metrics["dog_peak_contact_force_n"] > 10.0 * trace["actuator_force_n"].max()
+    figure = engagement_figure(result)
+    figure.savefig(tmp_path / "shift.png")
+    assert (tmp_path / "shift.png").stat().st_size > 0

@@ -197,7 +197,8 @@ def restitution_damping_ratio(restitution):
     after half a damped period, ``e = exp(-ζ π / sqrt(1 - ζ²))``, so ``ζ = -ln e / sqrt(π² + ln² e)`` (e.g.
     Gilardi & Sharf, Mech. Mach. Theory 37, 2002, §3.1); ``e = 0`` is the critically damped limit, ζ = 1.
     """
-    if restitution <= 0.0:
+    restitution = _one(check.in_range, "restitution", restitution, 0.0, 1.0)
+    if restitution == 0.0:
         return 1.0
     log = math.log(restitution)
     return -log / math.sqrt(math.pi * math.pi + log * log)
@@ -215,6 +216,8 @@ def dog_contact_slots(sync, mass_kg, inertia_kgm2):
     """
     if sync.dog_contact == "rigid":
         return 0.0, 0.0, 0.0
+    mass_kg = _one(check.positive, "mass_kg", mass_kg)
+    inertia_kgm2 = _one(check.positive, "inertia_kgm2", inertia_kgm2)
     if sync.dog_contact_stiffness_n_um is None:
         normal = TOOTH_PAIR_STIFFNESS_N_M2 * (sync.dog_contact_height_mm / 1000.0) * sync.dog_teeth
     else:
