@@ -61,9 +61,10 @@ def test_bundled_laws_at_their_defining_points(reference):
         assert at_rest == pytest.approx(row.zero_speed_friction, rel=1e-12)
         assert fast == pytest.approx(row.dynamic_friction, rel=1e-12)
         low, high = cone_material(material).friction_range
-        for temperature in (0.0, 40.0, 80.0, 120.0):
-            dynamic = law.friction_coefficients(sync, 20.0, temperature, force)
-            assert low <= dynamic <= high, (material, temperature)
+        for temperature in (0.0, 40.0, 80.0, 120.0):  # from 5 m/s up (docs/cone-friction.md: slower, warm brass leaves it)
+            for speed in (5.0, 20.0):
+                dynamic = law.friction_coefficients(sync, speed, temperature, force)
+                assert low <= dynamic <= high, (material, temperature, speed)
         # the static value is the law at standstill
         assert law.friction_coefficients(sync, 3.0, 0.0, force, static=True) == law.friction_coefficients(sync, 0.0, 0.0, force)
 
@@ -331,3 +332,13 @@ def test_a_bad_table_in_a_file_exits_2_with_one_line(reference, tmp_path, capsys
     assert code == 2 and out == ""
     assert err.strip().splitlines() == ["error: gears[gear 3].synchroniser.cone_friction_table_sliding_speeds_m_s.2 = 2: "
                                         "must be greater than the value before it (3); the points increase strictly"]
+
+
+def test_a_table_above_the_static_friction_at_standstill_is_refused(reference):
+    # the hold at synchronism is cone_static_friction: a table that slides at standstill with more is no synchroniser
+    from dctsync.transmission import TransmissionError
+
+    with pytest.raises(TransmissionError, match=r"cone_friction_table\.0\.0 = 0\.3: must be at most cone_static_friction = 0\.12"):
+        reference.with_values({SYNC + "cone_friction_law": "table",
+                               SYNC + "cone_friction_table_sliding_speeds_m_s": [0.0, 5.0],
+                               SYNC + "cone_friction_table": [[0.3, 0.1]]})

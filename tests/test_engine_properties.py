@@ -160,22 +160,25 @@ def test_the_cli_exits_1_with_one_line_when_the_engine_does_not_finish(capsys, m
         return P
 
     monkeypatch.setattr(shift_module, "shift_parameters", broken_parameters)
-    # simulate_shift keeps parameter vectors: none built before the patch here, none of its kept after it
-    monkeypatch.setattr(shift_module, "_MODELS", shift_module.OrderedDict())
-    monkeypatch.setattr(shift_module, "_PREPARED", {})
-    trace = tmp_path / "trace.csv"
-    with pytest.raises(SystemExit) as stop:
-        main(["shift", "4-3", "--csv", str(trace)])
-    captured = capsys.readouterr()
-    assert stop.value.code == 1
-    assert captured.out == ""
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1 and "did not finish" in lines[0] and "non-finite" in lines[0]
-    assert not trace.exists()  # nothing written for a run that did not finish
-    with pytest.raises(SystemExit) as stop:
-        main(["shift", "4-3", "--json"])
-    assert stop.value.code == 1
-    assert json.loads(capsys.readouterr().out)["outcome"] == "did_not_finish"
+    # simulate_shift keeps parameter vectors: none built before the patch here, none of its kept after it (a kept
+    # broken vector failed every later 4-3 of the suite)
+    shift_module.clear_caches()
+    try:
+        trace = tmp_path / "trace.csv"
+        with pytest.raises(SystemExit) as stop:
+            main(["shift", "4-3", "--csv", str(trace)])
+        captured = capsys.readouterr()
+        assert stop.value.code == 1
+        assert captured.out == ""
+        lines = captured.err.strip().splitlines()
+        assert len(lines) == 1 and "did not finish" in lines[0] and "non-finite" in lines[0]
+        assert not trace.exists()  # nothing written for a run that did not finish
+        with pytest.raises(SystemExit) as stop:
+            main(["shift", "4-3", "--json"])
+        assert stop.value.code == 1
+        assert json.loads(capsys.readouterr().out)["outcome"] == "did_not_finish"
+    finally:
+        shift_module.clear_caches()
 
 
 def test_sweep_reports_count_did_not_finish_as_its_own_outcome():

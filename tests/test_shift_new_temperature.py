@@ -37,9 +37,7 @@ def variants(reference):
 
 
 def _clear(transmission):
-    for cache in (shift_module._PREPARED, shift_module._MODELS, shift_module._CASES, shift_module._CHECKED,
-                  shift_module._SURROGATE_USES):
-        cache.clear()
+    shift_module.clear_caches()
     transmission.fluid_model._properties_at.clear()
 
 

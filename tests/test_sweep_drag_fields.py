@@ -88,8 +88,7 @@ def test_every_drag_field_equals_build_drag_model_row_by_row(path):
             assert gear.synchroniser.cone_area_mm2 == transmission.gear(model.target_gear).synchroniser.cone_area_mm2
             assert (exact.target_ratio, exact.variant) == (model.target_ratio, model.variant)
             assert exact.engine_speed == kinematics.engine[i]
-        assert drag_fields.verified(transmission, model, {path: chosen}, 0, float(kinematics.output_speed[0]),
-                                    float(temperatures[0]), params[0])
+        assert drag_fields.verified(transmission, model, {path: chosen}, kinematics.output_speed, temperatures, params)
 
 
 def test_the_validity_flags_follow_each_rows_clearance():
@@ -210,3 +209,22 @@ def test_a_map_that_misses_the_exact_table_falls_back_to_a_transmission_per_samp
         fallback = runner.compute_chunk(job, 0)
         assert next(iter(drag_fields._VERIFIED.values()))[1] is False
     pd.testing.assert_frame_equal(fallback, slow, check_exact=True)
+
+
+def test_two_bearings_of_one_name_take_the_slow_path_and_a_first_row_at_the_files_values_proves_nothing():
+    # a bearing's drag row is found by its name: with two of one name the drawn load would reach both rows, so the
+    # map declines; and the run-time check compares a sample that differs from the first, not the first alone
+    from dctsync.reflection import RPM, build_drag_model
+
+    twin = reference_transmission().with_values({"bearings.1.name": "inter-shaft needle 1"})
+    model = build_drag_model(twin, 3, 4, 1500.0 * RPM, 40.0)
+    values = {"bearings.0.load_n": np.array([0.0, 100.0])}
+    assert drag_fields.element_overrides(twin, model, np.full(2, 40.0), values) is None
+    # a wrong map (the load written into every bearing row) is caught though its first row holds the file's value
+    transmission = reference_transmission()
+    model = build_drag_model(transmission, 3, 4, 1500.0 * RPM, 40.0)
+    params = np.repeat(model.params[None], 2, axis=0)
+    bearing_rows = [e for e, name in enumerate(model.names) if name.startswith("inter-shaft")]
+    params[1, bearing_rows, 3] = 100.0
+    drag_fields._VERIFIED.clear()
+    assert not drag_fields.verified(transmission, model, values, np.full(2, 1500.0 * RPM), np.full(2, 40.0), params)

@@ -170,7 +170,7 @@ def test_a_provenance_key_names_a_field_exactly_when_the_file_has_that_path(part
     paths = _every_path(data)
     candidate = ".".join(parts)
     assert _names_a_field(data, candidate) == (candidate in paths)
-    for path in list(paths)[::97]:  # and every kind of real path, dotted provenance keys included
+    for path in sorted(paths)[::97]:  # and every kind of real path, dotted provenance keys included
         assert _names_a_field(data, path)
 
 

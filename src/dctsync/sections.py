@@ -260,6 +260,11 @@ class Synchroniser(_Section):
                     problems.append((f"{path}.cone_friction_table.{r}.{k}", f"= {value!r}: must be a number greater "
                                      "than 0 and at most 0.5"))
                     break
+            else:
+                if row and row[0] > self.cone_static_friction:  # the hold at synchronism is the static value
+                    problems.append((f"{path}.cone_friction_table.{r}.0", f"= {row[0]:g}: must be at most "
+                                     f"cone_static_friction = {self.cone_static_friction:g} (static friction holds at "
+                                     "least what sliding does at standstill)"))
         return problems
 
     @property

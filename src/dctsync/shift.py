@@ -124,7 +124,7 @@ def shift_parameters(transmission: Transmission, target: int, sleeve_speed: floa
     P[hybrid.P_CLASH_SLIP] = sync.clash_slip_rpm * RPM
     P[hybrid.P_ENGAGE_TRAVEL] = sync.engagement_travel_mm / 1000.0
     force_law_slots(actuator, P)
-    cone_friction.friction_slots(sync, temperature_c, P[hybrid.P_MU_FIRST:])
+    cone_friction.friction_slots(sync, temperature_c, P[hybrid.P_MU_FIRST:hybrid.P_MU_FIRST + cone_friction.N_SLOTS])
     P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING], P[hybrid.P_DOG_MAX_STEP] = dog_contact_slots(
         sync, actuator.sleeve_mass_kg, gear.reflected_inertia_kgm2)
     _run_slots(P, dog_alignment, drag, time_limit_s)
@@ -307,6 +307,13 @@ _PLAIN_TYPES = frozenset((str, int, float, type(None)))
 
 #: The temperature-free half of :func:`_prepare`'s checks by its arguments but the temperature (as :data:`_PREPARED`).
 _CHECKED: dict = {}
+
+
+def clear_caches() -> None:
+    """Forget every call, model, case and parameter vector :func:`simulate_shift` keeps (a test that patches what
+    builds them clears them before and after; results never depend on them)."""
+    for cache in (_PREPARED, _CHECKED, _MODELS, _CASES, _SURROGATE_USES):
+        cache.clear()
 
 
 def _check_arguments(transmission, shift, temperature_c, output_speed_rpm, engine_speed_rpm, vehicle_speed_kmh,

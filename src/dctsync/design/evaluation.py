@@ -333,6 +333,7 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
                                float(time_limit_s), overrides, float(temperature_c))
     if drag != "model":
         P[:, hybrid.P_CONSTANT_FLAG] = 1.0
+        # signed from the transmission's own cone: a design's cone film moves the free wheel too little to turn it
         P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(model, float(drag))
     status, initial, outcome, C, y = batch.run_group(np.ascontiguousarray(P), tables, model.kind, model.dk, model.dc,
                                                      model.on_idler, model.target_cone, float(model.locked_speed),

@@ -187,7 +187,7 @@ def engagement_interval(transmission, fit_record: dict, shift: str, temperature_
             refused += 1  # a draw the cross-field checks refuse (a friction above its static value): not run
             continue
         model = build_drag_model(variant, target, engaged, sleeve_speed, temperature_c)
-        P = shift_parameters(variant, target, sleeve_speed, sleeve_force_n=sleeve_force_n)
+        P = shift_parameters(variant, target, sleeve_speed, sleeve_force_n=sleeve_force_n, temperature_c=temperature_c)
         models.append((variant, model))
         rows.append(P)
     if not models:

@@ -405,7 +405,8 @@ def run_group(P, params_all, kind, dk, dc, on_idler, target_cone, locked, low, h
     if which is not None:
         which = np.ascontiguousarray(which, dtype=np.int64)
         first = np.full(cases.which.size, -1, dtype=np.int64)
-        first[which[::-1]] = np.arange(which.size - 1, -1, -1)
+        present, rows = np.unique(which, return_index=True)  # each case's first row
+        first[present] = rows
         cases = dataclasses.replace(cases, which=which, first=first)
     free_wheels = _free_wheels(cases.tables, kind, dk, cases.dc, on_idler, target_cone, cases.locked, cases.low,
                                cases.high)

@@ -295,15 +295,15 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         kinematics = batch.group_kinematics(transmission, model, sleeve_speed)
         P = batch.parameter_matrix(transmission, target, sleeve_speed, force, alignment, study.time_limit_s, overrides,
                                    temperatures)
-        values = {path: samples[path][rows] for path in drag}
-        params = _drag_field_parameters(transmission, model, kinematics, temperatures, values) if drag else None
+        drawn = {path: samples[path][rows] for path in drag}
+        params = _drag_field_parameters(transmission, model, kinematics, temperatures, drawn) if drag else None
         group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate,
-                                     min_case_runs, params, tuple(values.values()))
+                                     min_case_runs, params, tuple(drawn.values()))
         status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
         bound[rows] = group.drag_surrogate_bound_nm
         ran = status == batch.FREE_WHEEL_OK
         for j in np.flatnonzero(~ran):
-            row_transmission = transmission.with_values({path: float(v[j]) for path, v in values.items()}) if drag else transmission
+            row_transmission = transmission.with_values({path: float(v[j]) for path, v in drawn.items()}) if drag else transmission
             messages[rows[j]] = _free_wheel_message(row_transmission, target, engaged, float(sleeve_speed[j]),
                                                     float(temperatures[j]))
         if not ran.any():
@@ -351,10 +351,11 @@ def _drag_field_parameters(transmission, model, kinematics, temperatures, values
     written in (:mod:`dctsync.sweep.drag_fields`); where the map is not verified exact for this layout,
     each row's from ``build_drag_model`` on its own transmission (slow, but right)."""
     params = batch.group_parameters(transmission, model, temperatures, kinematics)
-    drag_fields.apply(params, drag_fields.element_overrides(transmission, model, temperatures, values))
-    if drag_fields.verified(transmission, model, values, 0, float(kinematics.output_speed[0]), float(temperatures[0]),
-                            params[0]):
-        return params
+    overrides = drag_fields.element_overrides(transmission, model, temperatures, values)
+    if overrides is not None:
+        drag_fields.apply(params, overrides)
+        if drag_fields.verified(transmission, model, values, kinematics.output_speed, temperatures, params):
+            return params
     return np.stack([build_drag_model(transmission.with_values({path: float(v[i]) for path, v in values.items()}),
                                       model.target_gear, model.engaged_gear, float(kinematics.output_speed[i]),
                                       float(temperatures[i])).params for i in range(params.shape[0])])

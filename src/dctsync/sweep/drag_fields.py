@@ -190,6 +190,8 @@ def element_overrides(transmission: Transmission, model, temperature_c, values: 
         if f.section == "bearing":
             for index in _items(f, transmission):
                 name = transmission.bearings[index].name
+                if sum(bearing.name == name for bearing in transmission.bearings) > 1:
+                    return None  # its drag row is found by name: two bearings of one name are the slow path's
                 for e in (e for e, kind in enumerate(model.kind) if kind == BEARING and model.names[e] == name):
                     v = np.asarray(values[path], dtype=float)
                     overrides.append((e, _BEARING_COLUMNS[f.name], v / 1000 if f.name == "pitch_diameter_mm" else v))
@@ -214,19 +216,29 @@ _VERIFIED: dict[tuple, tuple] = {}
 _MAX_VERIFIED = 256
 
 
-def verified(transmission: Transmission, model, values: dict[str, np.ndarray], row: int, output_speed: float,
-             temperature_c: float, params_row: np.ndarray) -> bool:
-    """Whether ``params_row`` (the map's element table of sample ``row``) equals ``build_drag_model`` on
-    ``transmission.with_values`` of that sample's values, bit for bit; checked once per transmission,
-    shift and set of paths in a process (a layout the map does not know gives False: the slow path)."""
+def verified(transmission: Transmission, model, values: dict[str, np.ndarray], output_speed: np.ndarray,
+             temperature_c: np.ndarray, params: np.ndarray) -> bool:
+    """Whether the map's element tables ``params`` equal ``build_drag_model`` on ``transmission.with_values`` of
+    each sample's values, bit for bit, checked on two samples: the first and the one whose values differ from it in
+    the most paths (the first alone may hold the transmission's own values, which a wrong map writes right). The
+    verdict is kept per transmission, shift and set of paths in a process only when that second sample differs from
+    the first in every path (a layout the map does not know gives False: the slow path)."""
     key = (id(transmission), model.target_gear, model.engaged_gear, tuple(values))
     known = _VERIFIED.get(key)
-    if known is None or known[0] is not transmission:
+    if known is not None and known[0] is transmission:
+        return known[1]
+    columns = list(values.values())
+    differ = np.sum([np.asarray(v) != np.asarray(v)[0] for v in columns], axis=0)
+    other = int(np.argmax(differ))
+    same = True
+    for row in dict.fromkeys((0, other)):
         variant = transmission.with_values({path: float(v[row]) for path, v in values.items()})
-        exact = build_drag_model(variant, model.target_gear, model.engaged_gear, float(output_speed), float(temperature_c))
-        same = (exact.params.shape == params_row.shape and np.array_equal(exact.params, params_row)
-                and np.array_equal(exact.kind, model.kind) and exact.names == model.names)
+        exact = build_drag_model(variant, model.target_gear, model.engaged_gear, float(output_speed[row]),
+                                 float(temperature_c[row]))
+        same = same and (exact.params.shape == params[row].shape and np.array_equal(exact.params, params[row])
+                         and np.array_equal(exact.kind, model.kind) and exact.names == model.names)
+    if not same or differ[other] == len(columns):
         if len(_VERIFIED) >= _MAX_VERIFIED:
             _VERIFIED.clear()
-        known = _VERIFIED[key] = (transmission, bool(same))
-    return known[1]
+        _VERIFIED[key] = (transmission, bool(same))
+    return same

@@ -128,7 +128,8 @@ def _markdown(frame: pd.DataFrame, floats="{:.4g}") -> str:
     rule = "|" + "|".join("---" for _ in frame.columns) + "|"
     lines = [header, rule]
     for row in frame.itertuples(index=False):
-        cells = [floats.format(v) if isinstance(v, (float, np.floating)) else str(v) for v in row]
+        cells = [("—" if not np.isfinite(v) else floats.format(v)) if isinstance(v, (float, np.floating)) else str(v)
+                 for v in row]  # (no NaN for a person: a name with no engaged run has no median)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
