@@ -287,7 +287,7 @@ def _print_shift(result, synchroniser):
                                                                 ("second_bump_ratio", ".3f", 1.0))),
         ("dog contact impulse [N s]", (("dog_contact_impulse_n_s", ".3f", 1.0),)),
         ("gear speed kick at the dog teeth [rpm]", (("dog_speed_kick_rpm", "+.2f", 1.0),)),
-        ("dog-chamfer landings / bounces", (("dog_contact_count", ".0f", 1.0), ("dog_bounce_count", ".0f", 1.0))),
+        ("dog-chamfer landings / bounces [-]", (("dog_contact_count", ".0f", 1.0), ("dog_bounce_count", ".0f", 1.0))),
     ]
     for name, parts in rows:
         values = [_shown(result, metric, form, scale) for metric, form, scale in parts]
