@@ -214,8 +214,9 @@ def read_toml(path, error_class=ConfigError, what: str = "", empty: str = "give 
     return data
 
 
-def read_text_file(path: Path, error_class, name: str, max_bytes: int) -> str:
-    """The UTF-8 text of a regular file of at most ``max_bytes``, else one ``error_class`` problem."""
+def check_regular_file(path: Path, error_class, name: str, max_bytes: int, limit_note: str = "a file may have") -> None:
+    """Refuse (one ``error_class`` problem) a path that cannot be read, is no regular file or holds more than
+    ``max_bytes``; ``limit_note`` follows the size limit in the message (what a user can do about it)."""
     try:
         info = os.stat(path)
     except OSError as error:
@@ -224,7 +225,12 @@ def read_text_file(path: Path, error_class, name: str, max_bytes: int) -> str:
         kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file (a pipe or a device)"
         raise error_class([("", f"{name}: is {kind}; give a file")])
     if info.st_size > max_bytes:
-        raise error_class([("", f"{name}: {info.st_size / 1e6:.1f} MB, larger than the {max_bytes / 1e6:.0f} MB a file may have")])
+        raise error_class([("", f"{name}: {info.st_size / 1e6:.1f} MB, larger than the {max_bytes / 1e6:.0f} MB {limit_note}")])
+
+
+def read_text_file(path: Path, error_class, name: str, max_bytes: int, limit_note: str = "a file may have") -> str:
+    """The UTF-8 text of a regular file of at most ``max_bytes``, else one ``error_class`` problem."""
+    check_regular_file(path, error_class, name, max_bytes, limit_note)
     try:
         # O_NONBLOCK: a path swapped for a FIFO after the check must not block the open
         descriptor = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))

@@ -32,13 +32,12 @@ import io
 import math
 import os
 import re
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from dctsync._config import ConfigError, echo, echo_path, read_text_file
+from dctsync._config import ConfigError, check_regular_file, echo, echo_path, read_text_file
 from dctsync._units import unit_of
 
 #: Kinds of measurement file.
@@ -194,22 +193,13 @@ def read_measurement(path, kind: str, what: str = "", label: str = "") -> Measur
 def _read_frame(path: Path, name: str):
     import pandas as pd
 
-    try:
-        info = path.stat()
-    except OSError as error:
-        raise MeasurementError([("", f"{name}: cannot be read ({error.strerror})")]) from None
-    if not stat.S_ISREG(info.st_mode):
-        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file (a pipe or a device)"
-        raise MeasurementError([("", f"{name}: is {kind}; give a file")])
-    if info.st_size > MAX_MEASUREMENT_BYTES:
-        raise MeasurementError([("", f"{name}: {info.st_size / 1e6:.1f} MB, larger than the "
-                                     f"{MAX_MEASUREMENT_BYTES / 1e6:.0f} MB {_THIN}")])
+    check_regular_file(path, MeasurementError, name, MAX_MEASUREMENT_BYTES, _THIN)
     if path.suffix.lower() in (".parquet", ".pq"):
         try:
             return pd.read_parquet(path)
         except Exception as error:  # pyarrow raises its own classes for a file that is not Parquet
             raise MeasurementError([("", f"{name}: not a readable Parquet file ({echo(str(error), 120)[1:-1]})")]) from None
-    text = read_text_file(path, MeasurementError, name, MAX_MEASUREMENT_BYTES).removeprefix("\ufeff")
+    text = read_text_file(path, MeasurementError, name, MAX_MEASUREMENT_BYTES, _THIN).removeprefix("\ufeff")
     if not text.strip() or all(not line.strip() or line.lstrip().startswith("#") for line in text.splitlines()):
         raise MeasurementError([("", f"{name}: is empty; give a header line and at least one data row")])
     try:
