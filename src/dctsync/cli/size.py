@@ -143,7 +143,8 @@ def _number(value, form: str) -> str:
 #: Short names of the requirements in the printed tables, and the unit of each one's value.
 REQUIREMENT_LABELS = {"engagement_time": ("time", "s", ".4f"), "mean_friction_power": ("power", "W/mm²", ".3f"),
                       "specific_friction_work": ("work", "J/mm²", ".4f"), "blocking_margin": ("T_C/T_I", "", ".3f"),
-                      "engaged": ("engaged", "", "")}
+                      "engaged": ("engaged", "", ""), "dog_peak_contact_force": ("second-bump peak", "N", ".0f"),
+                      "second_bump_ratio": ("second bump / F_sync", "", ".2f")}
 
 
 def _print_sizing(result, given: str) -> None:

@@ -35,7 +35,13 @@ GEOMETRY = ("n_cones", "mean_cone_diameter_mm", "cone_angle_deg", "chamfer_angle
 #: Every design variable: the actuator force and the geometry.
 VARIABLES = ("sleeve_force_n", *GEOMETRY)
 #: Requirements, in the order a failed design is labelled by (the first that fails names it).
-REQUIREMENTS = ("blocking_margin", "engaged", "engagement_time", "specific_friction_work", "mean_friction_power")
+REQUIREMENTS = ("blocking_margin", "engaged", "engagement_time", "specific_friction_work", "mean_friction_power",
+                "dog_peak_contact_force", "second_bump_ratio")
+#: The requirements on the second bump (the compliant dog contact's peak): judged only when a limit is given.
+SECOND_BUMP_REQUIREMENTS = ("dog_peak_contact_force", "second_bump_ratio")
+#: Dog alignments at which the second bump is judged when the caller names none: the tip-on-tip default and
+#: a fall of 0.3 pitch to either side (the peak grows with the fall from the apex to the flank; docs/design.md).
+SECOND_BUMP_ALIGNMENTS = (0.2, 0.5, 0.8)
 #: Sleeve (output shaft) speed of every shift when the caller names none [rpm] (simulate_shift's default).
 DEFAULT_OUTPUT_SPEED_RPM = 1500.0
 #: Temperatures of a sizing when the caller names none [°C]; -20 °C is added where the fluid was fitted.
@@ -259,7 +265,8 @@ def resisting_drag(model, magnitude_nm: float) -> float:
 
 def evaluate(transmission: Transmission, shift: str, temperature_c: float, designs, *,
              output_speed_rpm: float = DEFAULT_OUTPUT_SPEED_RPM, drag="model", time_limit_s: float = 0.5,
-             dog_alignment: float = DOG_ALIGNMENT, rtol: float = RTOL["compiled"]) -> pd.DataFrame:
+             dog_alignment: float = DOG_ALIGNMENT, rtol: float = RTOL["compiled"],
+             second_bump_alignments=()) -> pd.DataFrame:
     """Engage a vector of designs for one shift and temperature in one call of the batch kernel.
 
     Each row of ``designs`` is a design of the *target* synchroniser and the actuator (columns of
@@ -285,6 +292,11 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
         [N m] (:func:`resisting_drag`; 2 N m is the classical design value).
     time_limit_s, dog_alignment, rtol
         As :func:`dctsync.shift.simulate_shift`.
+    second_bump_alignments : sequence of float
+        Dog alignments in [0, 1) at which each design is also engaged for its second bump; with any, the
+        columns ``worst_dog_peak_contact_force_n``, ``worst_second_bump_ratio`` (the largest over them; NaN
+        where no alignment lands on a chamfer) and ``worst_bump_dog_alignment`` (where the peak is largest)
+        are added. The other metrics stay those at ``dog_alignment``.
 
     Returns
     -------
@@ -301,20 +313,40 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
     time_limit_s = _within("time_limit_s", time_limit_s, 1e-3, 10.0, "s")
     dog_alignment = check_dog_alignment(dog_alignment)
     rtol = _within("rtol", rtol, 1e-12, 1e-3, "")
+    second_bump_alignments = check_alignments(second_bump_alignments)
     frame = design_frame(transmission, target, designs)
     columns = evaluate_rows(transmission, shift, temperature_c, frame.to_numpy(), output_speed_rpm=output_speed_rpm,
-                            drag=drag, time_limit_s=time_limit_s, dog_alignment=dog_alignment, rtol=rtol)
+                            drag=drag, time_limit_s=time_limit_s, dog_alignment=dog_alignment, rtol=rtol,
+                            second_bump_alignments=second_bump_alignments)
     return with_units(pd.DataFrame(columns))
 
 
+#: Most dog alignments a second-bump requirement may name.
+MAX_BUMP_ALIGNMENTS = 12
+
+
+def check_alignments(values, name: str = "second_bump_alignments") -> tuple[float, ...]:
+    """Up to :data:`MAX_BUMP_ALIGNMENTS` dog alignments, each in [0, 1), as a tuple (empty: none)."""
+    from dctsync.shift import check_dog_alignment
+
+    if isinstance(values, str) or not hasattr(values, "__len__"):
+        raise ValueError(f"{name} = {check.echo(values)}: must be a list of dog alignments, each at least 0 and less than 1")
+    if len(values) > MAX_BUMP_ALIGNMENTS:
+        raise ValueError(f"{name}: {len(values)} alignments: at most {MAX_BUMP_ALIGNMENTS}")
+    return tuple(check_dog_alignment(value, f"{name}.{k}") for k, value in enumerate(values))
+
+
 def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, designs: np.ndarray, *,
-                  output_speed_rpm: float, drag, time_limit_s: float, dog_alignment: float, rtol: float) -> dict:
+                  output_speed_rpm: float, drag, time_limit_s: float, dog_alignment: float, rtol: float,
+                  second_bump_alignments=()) -> dict:
     """:func:`evaluate` on checked arguments, designs as an ``(n, 5)`` array (columns :data:`VARIABLES`): a dict of columns.
 
     What a sizing calls many times with a few designs each: no DataFrame and no :class:`Transmission`
     per design. Each distinct geometry is checked once (:func:`_checked_geometry`) and its drag table
     is the case's with the target cone's row changed (:func:`_drag_tables`); each distinct geometry's
-    free-wheeling speed is solved once.
+    free-wheeling speed is solved once. ``second_bump_alignments`` (checked) adds the worst second bump over
+    them (:func:`evaluate`): the designs are engaged again at each alignment but ``dog_alignment`` in the same
+    call of the batch kernel (only ``P``'s alignment differs).
     """
     designs = np.asarray(designs, dtype=float).reshape(-1, len(VARIABLES))
     n = len(designs)
@@ -335,19 +367,23 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
         P[:, hybrid.P_CONSTANT_FLAG] = 1.0
         # signed from the transmission's own cone: a design's cone film moves the free wheel too little to turn it
         P[:, hybrid.P_CONSTANT_DRAG] = resisting_drag(model, float(drag))
-    status, initial, outcome, C, y = batch.run_group(np.ascontiguousarray(P), tables, model.kind, model.dk, model.dc,
+    others = [a for a in dict.fromkeys(second_bump_alignments) if a != float(dog_alignment)]
+    runs = P
+    if others:  # the same designs at the other alignments, one block of rows each, in the same kernel call
+        runs = np.tile(P, (1 + len(others), 1))
+        for k, alignment in enumerate(others, start=1):
+            runs[k * n:(k + 1) * n, hybrid.P_ALIGNMENT] = alignment
+    status, initial, outcome, C, y = batch.run_group(np.ascontiguousarray(runs), tables, model.kind, model.dk, model.dc,
                                                      model.on_idler, model.target_cone, float(model.locked_speed),
-                                                     case.low, case.high, float(rtol), which=inverse)
-    table = {name: np.full(n, np.nan) for name in METRIC_NAMES}
+                                                     case.low, case.high, float(rtol), which=np.tile(inverse, 1 + len(others)))
     half_generatrix = transmission.gear(target).synchroniser.cone_half_generatrix_mm
     area = geometry[:, 0] * math.pi * geometry[:, 1] * 2.0 * half_generatrix  # Synchroniser.cone_area_mm2
+    blocks = [_metric_block(model, area, np.tile(inverse, 1 + len(others))[k * n:(k + 1) * n], len(keys),
+                            *(a[k * n:(k + 1) * n] for a in (runs, status, outcome, C, y)))
+              for k in range(1 + len(others))]
+    table = blocks[0]
+    status, outcome, C = status[:n], outcome[:n], C[:n]
     ran = status == batch.FREE_WHEEL_OK
-    for j in range(len(keys)):
-        rows = np.flatnonzero((inverse == j) & ran)
-        if rows.size:
-            values = metrics_table(model, area[rows[0]], P[rows], C[rows], y[rows], outcome[rows])
-            for name in METRIC_NAMES:
-                table[name][rows] = values[name]
     columns = {name: designs[:, k] for k, name in enumerate(VARIABLES)}
     columns["cone_area_mm2"] = area
     columns["blocking_margin"] = P[:, hybrid.P_CONE] / P[:, hybrid.P_INDEX]
@@ -355,7 +391,30 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
     columns["reason"] = np.array([hybrid.REASONS[int(r)] if ok else "no free-wheeling speed: the drags have no balance"
                                   for r, ok in zip(np.nan_to_num(C[:, hybrid.C_REASON]), ran)], dtype=object)
     columns.update({name: values for name, values in table.items() if name not in columns})
+    if len(second_bump_alignments):
+        at = dict(zip([float(dog_alignment), *others], blocks))
+        judged = [at[a] for a in dict.fromkeys(second_bump_alignments)]
+        peaks = np.array([block["dog_peak_contact_force_n"] for block in judged])
+        columns["worst_dog_peak_contact_force_n"] = np.fmax.reduce(peaks, axis=0)
+        columns["worst_second_bump_ratio"] = np.fmax.reduce(np.array([block["second_bump_ratio"] for block in judged]), axis=0)
+        largest = np.argmax(np.nan_to_num(peaks, nan=-np.inf), axis=0)
+        alignments = np.array(list(dict.fromkeys(second_bump_alignments)))
+        columns["worst_bump_dog_alignment"] = np.where(np.isnan(columns["worst_dog_peak_contact_force_n"]), np.nan,
+                                                       alignments[largest])
     return columns
+
+
+def _metric_block(model, area, inverse, geometries, P, status, outcome, C, y) -> dict:
+    """The metrics of one block of rows (one alignment), each geometry's rows with its cone area; NaN where no run."""
+    table = {name: np.full(len(P), np.nan) for name in METRIC_NAMES}
+    ran = status == batch.FREE_WHEEL_OK
+    for j in range(geometries):
+        rows = np.flatnonzero((inverse == j) & ran)
+        if rows.size:
+            values = metrics_table(model, area[rows[0]], P[rows], C[rows], y[rows], outcome[rows])
+            for name in METRIC_NAMES:
+                table[name][rows] = values[name]
+    return table
 
 
 @dataclass(frozen=True)
@@ -365,7 +424,11 @@ class Requirements:
     ``engagement_time_limit_s`` applies to every shift unless ``time_limits_s`` names the shift
     (``{"2-1": 0.15}``); ``time_metric`` is ``"engagement_time_s"`` (sleeve fully engaged) or
     ``"speed_matching_time_s"``. The thermal limits are on the specific friction work
-    ``W / A`` [J/mm²] and the mean specific friction power ``W / (A t_s)`` [W/mm²].
+    ``W / A`` [J/mm²] and the mean specific friction power ``W / (A t_s)`` [W/mm²]. The second bump
+    (the compliant dog contact's peak force ``max_dog_peak_contact_force_n`` [N] and its ratio to the
+    synchronising force ``max_second_bump_ratio``) is judged, when a limit is given, at the worst of
+    ``second_bump_alignments`` (dog alignments in [0, 1)); a sized synchroniser must have
+    ``dog_contact = "compliant"`` for it.
     """
 
     engagement_time_limit_s: float = 0.1
@@ -374,9 +437,21 @@ class Requirements:
     specific_friction_work_limit_j_mm2: float | None = None
     mean_friction_power_limit_w_mm2: float | None = None
     time_metric: str = "engagement_time_s"
+    max_dog_peak_contact_force_n: float | None = None
+    max_second_bump_ratio: float | None = None
+    second_bump_alignments: tuple = SECOND_BUMP_ALIGNMENTS
 
     def time_limit(self, shift: str) -> float:
         return float(self.time_limits_s.get(shift, self.engagement_time_limit_s))
+
+    def bump_limits(self) -> dict:
+        """``{requirement: limit}`` of the second-bump requirements given (empty: the second bump is not judged)."""
+        limits = {"dog_peak_contact_force": self.max_dog_peak_contact_force_n, "second_bump_ratio": self.max_second_bump_ratio}
+        return {name: float(limit) for name, limit in limits.items() if limit is not None}
+
+    def judged_alignments(self) -> tuple:
+        """The dog alignments each design is engaged at for its second bump (none when no bump limit is given)."""
+        return tuple(float(a) for a in self.second_bump_alignments) if self.bump_limits() else ()
 
     def thermal_limits(self, synchroniser) -> tuple[float, float]:
         """``(work [J/mm²], mean power [W/mm²])``: the given limits, else those of the synchroniser's cone material.
@@ -396,7 +471,12 @@ class Requirements:
 
 
 def requirement_margins(results, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> dict:
-    """``{requirement: margin}`` of :func:`judge`, for a DataFrame or the dict of columns of :func:`evaluate_rows`."""
+    """``{requirement: margin}`` of :func:`judge`, for a DataFrame or the dict of columns of :func:`evaluate_rows`.
+
+    The second-bump requirements appear only when a limit is given (:meth:`Requirements.bump_limits`); they
+    read the worst over the alignments (``worst_*`` columns), and a design no alignment lands has no bump
+    (margin 1, the limit untouched).
+    """
     def column(name):
         return np.asarray(results[name], dtype=float)
 
@@ -405,19 +485,23 @@ def requirement_margins(results, requirements: Requirements, shift: str, thermal
     engaged = np.asarray(results["outcome"]) == "engaged"
     power = np.nan_to_num(column("mean_friction_power_w_mm2"), nan=0.0)
     work_limit, power_limit = thermal_limits
-    return {
+    margins = {
         "blocking_margin": (column("blocking_margin") - requirements.min_blocking_margin) / requirements.min_blocking_margin,
         "engaged": np.where(engaged, 0.0, -np.inf),
         "engagement_time": np.where(np.isfinite(time_value), (limit - time_value) / limit, -np.inf),
         "specific_friction_work": (work_limit - column("specific_friction_work_j_mm2")) / work_limit,
         "mean_friction_power": (power_limit - power) / power_limit,
     }
+    worst = {"dog_peak_contact_force": "worst_dog_peak_contact_force_n", "second_bump_ratio": "worst_second_bump_ratio"}
+    for name, bump_limit in requirements.bump_limits().items():
+        margins[name] = np.nan_to_num((bump_limit - column(worst[name])) / bump_limit, nan=1.0)
+    return margins
 
 
 def meets_all(results, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> np.ndarray:
     """Whether each design meets every requirement (:func:`judge`'s ``failed == ""``), without a DataFrame."""
     margins = requirement_margins(results, requirements, shift, thermal_limits)
-    return np.logical_and.reduce([margins[name] >= 0.0 for name in REQUIREMENTS])
+    return np.logical_and.reduce([margins[name] >= 0.0 for name in REQUIREMENTS if name in margins])
 
 
 def judge(results: pd.DataFrame, requirements: Requirements, shift: str, thermal_limits: tuple[float, float]) -> pd.DataFrame:
@@ -438,7 +522,7 @@ def judge(results: pd.DataFrame, requirements: Requirements, shift: str, thermal
 def first_failed(margins: dict) -> np.ndarray:
     """The first requirement of :data:`REQUIREMENTS` each design fails (``""`` when it meets all), from its margins."""
     failed = np.full(len(margins[REQUIREMENTS[0]]), "", dtype=object)
-    for name in reversed(REQUIREMENTS):
+    for name in reversed([name for name in REQUIREMENTS if name in margins]):
         failed = np.where(~(margins[name] >= 0.0), name, failed)
     return failed
 

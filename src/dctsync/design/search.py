@@ -173,14 +173,15 @@ def _feasible(transmission, problem, designs, requirements, drag, time_limit_s, 
     for k, case in enumerate(problem.cases):
         if detail:
             results = evaluate(transmission, case.shift, case.temperature_c, designs, output_speed_rpm=case.output_speed_rpm,
-                               drag=drag, time_limit_s=time_limit_s)
+                               drag=drag, time_limit_s=time_limit_s, second_bump_alignments=requirements.judged_alignments())
             verdict = judge(results, requirements, case.shift, problem.thermal_limits)
             ok[:, k] = verdict["failed"].to_numpy() == ""
             frames.append(pd.concat([results, verdict], axis=1))
         else:
             results = evaluate_rows(transmission, case.shift, case.temperature_c, designs,
                                     output_speed_rpm=_check_output_speed(case.output_speed_rpm), drag=drag,
-                                    time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"])
+                                    time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"],
+                                    second_bump_alignments=requirements.judged_alignments())
             ok[:, k] = meets_all(results, requirements, case.shift, problem.thermal_limits)
         counter.advance(len(designs))
     return (ok, frames) if detail else ok

@@ -110,7 +110,8 @@ def _check_size_arguments(transmission, shifts, temperatures_c, requirements, va
 
     if not isinstance(requirements, Requirements):
         raise ValueError(f"requirements = {check.echo(requirements)}: must be a Requirements")
-    data = {"requirements": {key: value for key, value in dataclasses.asdict(requirements).items() if value is not None},
+    data = {"requirements": {key: list(value) if isinstance(value, tuple) else value
+                             for key, value in dataclasses.asdict(requirements).items() if value is not None},
             "force_sharing": force_sharing}
     if shifts is not None:
         data["shifts"] = list(shifts) if not isinstance(shifts, str) else shifts

@@ -117,7 +117,8 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             if geometry is None or sized is None:
                 trial = force[problem.gear] if math.isfinite(force[problem.gear]) else transmission.actuator.sleeve_force_n
                 probe = evaluate(transmission, case.shift, case.temperature_c, {"sleeve_force_n": [trial]},
-                                 output_speed_rpm=case.output_speed_rpm, drag=drag, time_limit_s=time_limit_s)
+                                 output_speed_rpm=case.output_speed_rpm, drag=drag, time_limit_s=time_limit_s,
+                                 second_bump_alignments=requirements.judged_alignments())
                 verdict = judge(probe, requirements, case.shift, problem.thermal_limits)
                 fluid = transmission.fluid_model  # no design was run: the fluid is what this case is known to extrapolate
                 notes = [fluid.extrapolation_reason()] if fluid.properties(case.temperature_c).extrapolated else []
@@ -137,9 +138,11 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             sync = sized.gear(problem.gear).synchroniser
             columns = {**{name: [value] for name, value in metrics.items()}, "outcome": [result.outcome],
                        "blocking_margin": [metrics["cone_torque_nm"] / metrics["index_torque_nm"]]}
+            bump = _worst_bump(sized, case, force[problem.gear], constant, time_limit_s, requirements, result)
+            columns.update({name: [value] for name, value in bump.items()})
             judged = requirement_margins(columns, requirements, case.shift, problem.thermal_limits)
             failed_now = first_failed(judged)[0]
-            margins = {name: float(judged[name][0]) for name in REQUIREMENTS if name != "engaged"}
+            margins = {name: float(judged[name][0]) for name in REQUIREMENTS if name != "engaged" and name in judged}
             # A free chamfer is set to meet the blocking margin exactly: it is active by construction, so the
             # requirement that binds the force or the cone is the tightest of the others.
             candidates = [name for name in margins if name != "blocking_margin" or chamfer_fixed[problem.gear]]
@@ -147,9 +150,12 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             values = {"blocking_margin": metrics["cone_torque_nm"] / metrics["index_torque_nm"],
                       "engagement_time": metrics[requirements.time_metric],
                       "specific_friction_work": metrics["specific_friction_work_j_mm2"],
-                      "mean_friction_power": metrics["mean_friction_power_w_mm2"]}
+                      "mean_friction_power": metrics["mean_friction_power_w_mm2"],
+                      "dog_peak_contact_force": bump.get("worst_dog_peak_contact_force_n"),
+                      "second_bump_ratio": bump.get("worst_second_bump_ratio")}
             limits = {"blocking_margin": requirements.min_blocking_margin, "engagement_time": requirements.time_limit(case.shift),
-                      "specific_friction_work": problem.thermal_limits[0], "mean_friction_power": problem.thermal_limits[1]}
+                      "specific_friction_work": problem.thermal_limits[0], "mean_friction_power": problem.thermal_limits[1],
+                      **requirements.bump_limits()}
             row.update({
                 "sleeve_force_n": force[problem.gear], "outcome": result.outcome, "meets_all": failed_now == "",
                 "failed_requirement": failed_now, "binding_requirement": binding,
@@ -160,6 +166,7 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
                 "mean_friction_power_w_mm2": metrics["mean_friction_power_w_mm2"],
                 "blocking_margin": values["blocking_margin"], "mean_drag_nm": metrics["mean_drag_nm"],
                 "peak_drag_nm": metrics["peak_drag_nm"], "cone_area_mm2": sync.cone_area_mm2,
+                **bump,
                 "extrapolated": result.extrapolated, "extrapolation_reasons": " | ".join(result.extrapolation_reasons),
             })
             for name, margin in margins.items():
@@ -170,7 +177,8 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             weaker = evaluate_rows(sized, case.shift, case.temperature_c,
                                    [[less, *(float(getattr(sync, name)) for name in GEOMETRY)]],
                                    output_speed_rpm=_check_output_speed(case.output_speed_rpm), drag=drag,
-                                   time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"])
+                                   time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"],
+                                   second_bump_alignments=requirements.judged_alignments())
             failed = first_failed(requirement_margins(weaker, requirements, case.shift, problem.thermal_limits))[0]
             row["fails_with_less_force"] = failed + (f" ({weaker['outcome'][0]})" if failed == "engaged" else "")
             rows.append(row)
@@ -187,6 +195,26 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
             else:
                 table.loc[members["binding_margin"].idxmin(), "sets"] = "cone area"
     return table
+
+
+def _worst_bump(sized, case, force, constant, time_limit_s, requirements, result) -> dict:
+    """The worst second bump over the judged alignments, each a :func:`simulate_shift` (empty when none is judged).
+
+    The columns of :func:`dctsync.design.evaluation.evaluate` (``worst_*``); ``result`` is the run at
+    ``DOG_ALIGNMENT``, reused where it is one of them.
+    """
+    alignments = list(dict.fromkeys(requirements.judged_alignments()))
+    if not alignments:
+        return {}
+    runs = [result.metrics if a == DOG_ALIGNMENT else simulate_shift(
+        sized, case.shift, case.temperature_c, case.output_speed_rpm, drag=constant, sleeve_force_n=force, record=False,
+        time_limit_s=time_limit_s, dog_alignment=a).metrics for a in alignments]
+    peaks = np.array([m["dog_peak_contact_force_n"] for m in runs], dtype=float)
+    ratios = np.array([m["second_bump_ratio"] for m in runs], dtype=float)
+    landed = not np.isnan(peaks).all()
+    return {"worst_dog_peak_contact_force_n": float(np.nanmax(peaks)) if landed else math.nan,
+            "worst_second_bump_ratio": float(np.nanmax(ratios)) if not np.isnan(ratios).all() else math.nan,
+            "worst_bump_dog_alignment": alignments[int(np.nanargmax(peaks))] if landed else math.nan}
 
 
 #: Labels of a design point in :func:`feasible_region`: feasible, or the first requirement it fails.

@@ -26,6 +26,8 @@ from dctsync._config import (
 from dctsync.design.evaluation import (
     DEFAULT_OUTPUT_SPEED_RPM,
     GEOMETRY,
+    MAX_BUMP_ALIGNMENTS,
+    SECOND_BUMP_ALIGNMENTS,
     Requirements,
     default_temperatures,
 )
@@ -68,6 +70,17 @@ class SizingRequirements(_Section):
     mean_friction_power_limit_w_mm2: float | None = quantity(
         1e-3, 50.0, "W/mm²", "Largest mean specific friction power W / (A t_s)",
         "Naunheimer et al. as quoted: brass 0.45, molybdenum 0.84, carbon 1.3 W/mm²", default=None)
+    # The second bump: only with dog_contact = "compliant" on every sized synchroniser (a rigid landing has no peak).
+    max_dog_peak_contact_force_n: float | None = quantity(
+        10.0, 1e6, "N", "Largest peak force of the compliant dog contact (the second bump), the worst of "
+        "second_bump_alignments; needs dog_contact = \"compliant\"", default=None)
+    max_second_bump_ratio: float | None = quantity(
+        0.1, 1000.0, "", "Largest second-bump peak over the synchronising force, the worst of second_bump_alignments; "
+        "needs dog_contact = \"compliant\"", default=None)
+    second_bump_alignments: list[float] = Field(
+        list(SECOND_BUMP_ALIGNMENTS), min_length=1, max_length=MAX_BUMP_ALIGNMENTS, json_schema_extra={"unit": "1"},
+        description=f"Dog alignments (each at least 0 and less than 1, 1 to {MAX_BUMP_ALIGNMENTS}) at which the second "
+                    "bump is judged, the worst counting; the other requirements are judged at 0.5 (tip on tip).")
 
 
 class Bounds(_Section):
@@ -139,7 +152,10 @@ class SizingSpec(_Section):
         return Requirements(engagement_time_limit_s=r.engagement_time_limit_s, time_limits_s=dict(r.time_limits_s),
                             min_blocking_margin=r.min_blocking_margin,
                             specific_friction_work_limit_j_mm2=r.specific_friction_work_limit_j_mm2,
-                            mean_friction_power_limit_w_mm2=r.mean_friction_power_limit_w_mm2, time_metric=r.time_metric)
+                            mean_friction_power_limit_w_mm2=r.mean_friction_power_limit_w_mm2, time_metric=r.time_metric,
+                            max_dog_peak_contact_force_n=r.max_dog_peak_contact_force_n,
+                            max_second_bump_ratio=r.max_second_bump_ratio,
+                            second_bump_alignments=tuple(r.second_bump_alignments))
 
     def operating_point(self) -> dict:
         """The keywords of :func:`dctsync.design.size` that set each shift's sleeve speed."""
@@ -194,6 +210,30 @@ class SizingSpec(_Section):
                 problems.append((path, f"= {echo(value)}: must be between 0.005 and 5 s"))
         for name, bounds in self.variables.items():
             problems += _bound_problems(transmission, name, bounds)
+        return problems + self._bump_problems(transmission)
+
+    def _bump_problems(self, transmission: Transmission) -> list[tuple[str, str]]:
+        """A second-bump limit needs the compliant dog contact on every synchroniser it sizes; alignments in [0, 1)."""
+        r = self.requirements
+        problems = [(f"requirements.second_bump_alignments.{k}", f"= {echo(value)}: must be at least 0 and less than 1")
+                    for k, value in enumerate(r.second_bump_alignments) if not (math.isfinite(value) and 0.0 <= value < 1.0)]
+        given = [(name, value) for name, value in (("max_dog_peak_contact_force_n", r.max_dog_peak_contact_force_n),
+                                                   ("max_second_bump_ratio", r.max_second_bump_ratio)) if value is not None]
+        if not given:
+            return problems
+        try:
+            shifts = transmission.adjacent_shifts() if self.shifts == "adjacent" else self.shifts[:MAX_SHIFTS]
+            targets = sorted({transmission.shift_pair(shift)[1] for shift in shifts})
+        except TransmissionError:
+            return problems  # a bad shift is named by its own problem
+        for index, gear in enumerate(transmission.gears):
+            if gear.number in targets and gear.synchroniser.dog_contact != "compliant":
+                name, value = given[0]
+                problems.append((f"requirements.{name}", f"= {echo(value)}: the second bump is the compliant dog contact's peak "
+                                                         f"and gears.{index}.synchroniser.dog_contact is "
+                                                         f"\"{gear.synchroniser.dog_contact}\" (gear {gear.number}); set it to "
+                                                         "\"compliant\" or leave the limit out"))
+                break
         return problems
 
 

@@ -13,10 +13,13 @@ from dctsync.plots.style import A4_WIDTH_IN
 
 #: Colour of each label of a sizing's feasible region (dctsync.design.sizing_result.REGION_LABELS).
 REGION_COLOURS = {"feasible": "#b7e1a1", "blocking_margin": "#c5b0d5", "engaged": "#bdbdbd",
-                  "engagement_time": "#fdd0a2", "specific_friction_work": "#fc9272", "mean_friction_power": "#d6616b"}
+                  "engagement_time": "#fdd0a2", "specific_friction_work": "#fc9272", "mean_friction_power": "#d6616b",
+                  "dog_peak_contact_force": "#9ecae1", "second_bump_ratio": "#6baed6"}
 REGION_NAMES = {"feasible": "meets every requirement", "blocking_margin": "blocking margin T_C/T_I too small",
                 "engaged": "not engaged (stall, block-out, clash)", "engagement_time": "engagement too slow",
-                "specific_friction_work": "friction work too high", "mean_friction_power": "friction power too high"}
+                "specific_friction_work": "friction work too high", "mean_friction_power": "friction power too high",
+                "dog_peak_contact_force": "second-bump peak force too high",
+                "second_bump_ratio": "second bump too high against the synchronising force"}
 
 
 def sizing_region(region: dict, requirements=None):
