@@ -162,3 +162,33 @@ def test_the_report_gives_failure_and_medians_by_name_and_leaves_names_out_of_ra
     text = (tmp_path / "report" / "report.md").read_text()
     assert "## Named factors" in text and "has no order" in text
     assert named["specific_friction_work_j_mm2_p50"].notna().all()
+
+
+DOG = "gears.*.synchroniser.dog_contact"
+
+
+def test_the_dog_contact_and_the_alignment_drawn_equal_simulate_shift_per_row(tmp_path):
+    # issue 24 item 3: the sweep draws the dog contact (a name) and the alignment (a number) together
+    study = Study.from_dict({"shifts": ["4-3"], "chunk_size": 4, "metrics": ["all"],
+                             "design": {"grid": False, "samples": 6, "seed": 3},
+                             "factors": {DOG: {"values": ["rigid", "compliant"]},
+                                         "dog_alignment": {"low": 0.2, "high": 0.9},
+                                         "gears.*.synchroniser.dog_contact_stiffness_n_um": {"values": [50.0]}}})
+    out = tmp_path / "dog"
+    run(study, out, workers=1, progress=False)
+    frame = load_results(out)
+    assert set(frame[DOG]) == {"rigid", "compliant"} and frame[DOG].map(type).eq(str).all()
+    transmission = study.load_transmission()
+    for row in frame.to_dict("records"):
+        variant = transmission.with_values({DOG: row[DOG], "gears.*.synchroniser.dog_contact_stiffness_n_um": 50.0})
+        result = simulate_shift(variant, "4-3", row["temperature_c"], record=False, dog_alignment=row["dog_alignment"])
+        assert row["outcome"] == result.outcome
+        for name in ("engagement_time_s", "dog_speed_kick_rpm", "dog_peak_contact_force_n", "second_bump_ratio",
+                     "dog_contact_count", "dog_bounce_count"):
+            expected = float(result.metrics[name])
+            assert float(row[name]) == pytest.approx(expected, rel=1e-6, nan_ok=True), name
+    landed = frame[frame["dog_contact_count"] > 0]
+    # the compliant contact's peak is an impact's, many times the synchronising force; the rigid landing's force is
+    # the slide along the flank, below it (docs/engine.md, the second bump's table: ratio 0.96-0.98)
+    assert (landed.loc[landed[DOG] == "compliant", "second_bump_ratio"] > 5.0).all()
+    assert (landed.loc[landed[DOG] == "rigid", "second_bump_ratio"] < 1.0).all()
