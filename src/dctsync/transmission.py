@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import warnings
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
@@ -76,6 +77,11 @@ from dctsync.sections import (  # noqa: F401
 
 INPUT_SHAFTS = ("input_odd", "input_even")
 CLUTCH_OF_SHAFT = {"input_odd": "odd", "input_even": "even"}
+
+
+class IgnoredSettingWarning(UserWarning):
+    """A transmission field set to a value that has no effect (:meth:`Transmission.ignored_settings`); the CLI
+    prints it as one ``warning:`` line."""
 
 
 class TransmissionError(ConfigError):
@@ -139,7 +145,27 @@ class Transmission(_Section):
         problems = transmission._layout_problems()
         if problems:
             raise TransmissionError(_by_gear_number(problems, data))
+        for path, message in transmission.ignored_settings():
+            warnings.warn(f"{path} {message}", IgnoredSettingWarning, stacklevel=2)
         return transmission
+
+    def ignored_settings(self) -> list[tuple[str, str]]:
+        """``(path, message)`` of each field set to a value that has no effect: the compliant dog contact's
+        ``dog_contact_stiffness_n_um``, ``dog_contact_height_mm`` and ``dog_contact_restitution`` away from their
+        defaults while the synchroniser's ``dog_contact`` is ``"rigid"``. Paths name gears by number."""
+        found = []
+        fields = Synchroniser.model_fields
+        for gear in self.gears:
+            sync = gear.synchroniser
+            if sync.dog_contact != "rigid":
+                continue
+            for name in _COMPLIANT_DOG_FIELDS:
+                value = getattr(sync, name)
+                if value != fields[name].default:
+                    found.append((f"gears[gear {gear.number}].synchroniser.{name}",
+                                  f"= {echo(value)}: has no effect while dog_contact is \"rigid\" (set dog_contact = "
+                                  "\"compliant\" to use it, or leave it out)"))
+        return found
 
     @classmethod
     def from_toml(cls, path, what: str = "") -> "Transmission":
@@ -406,6 +432,10 @@ class Transmission(_Section):
             if not _names_a_field(data, key):
                 problems.append((f"provenance.{echo(key)[1:-1]}", "names no field of this file"))
         return problems
+
+
+#: The fields only the compliant dog contact reads (docs/engine.md, "Compliant dog-tooth contact").
+_COMPLIANT_DOG_FIELDS = ("dog_contact_stiffness_n_um", "dog_contact_height_mm", "dog_contact_restitution")
 
 
 def _by_gear_number(problems, data) -> list[tuple[str, str]]:

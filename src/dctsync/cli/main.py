@@ -5,6 +5,7 @@ each error becomes one line and an exit code (0 success, 2 bad input, 1 a failur
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
@@ -148,6 +149,16 @@ FREE_WHEEL_HINT = ("the target side's drags decide it: check clutches.*, gears.*
 MAX_PROBLEM_LINES = 20
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """A transmission's ignored setting as one ``warning:`` line on stderr; any other warning as Python shows it."""
+    from dctsync.transmission import IgnoredSettingWarning
+
+    if issubclass(category, IgnoredSettingWarning):
+        errors.print(f"warning: {message}", markup=False, highlight=False, soft_wrap=True)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
 def main(argv=None):
     """Console entry point: bad input prints one line and exits 2."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -159,7 +170,9 @@ def main(argv=None):
         not_a_number = _not_a_number_option(argv)
         if not_a_number is not None:
             raise BadInput(not_a_number)
-        code = app(args=argv, standalone_mode=False)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            code = app(args=argv, standalone_mode=False)
         if isinstance(code, int) and code:
             if code == 130:  # typer turns Ctrl-C into this return value
                 raise KeyboardInterrupt

@@ -1,0 +1,39 @@
+"""A compliant dog contact's fields on a rigid contact warn, naming the field (issue 24 review; docs/engine.md)."""
+
+from __future__ import annotations
+
+import warnings
+
+import pytest
+
+from dctsync.transmission import IgnoredSettingWarning
+
+from _cli import run_cli
+
+SYNC = "gears.2.synchroniser"  # gear 3
+
+
+@pytest.mark.parametrize("field, value", [("dog_contact_stiffness_n_um", 50.0), ("dog_contact_height_mm", 3.0),
+                                          ("dog_contact_restitution", 0.2)])
+def test_a_compliant_contact_field_on_a_rigid_contact_warns_naming_it(reference, field, value):
+    with pytest.warns(IgnoredSettingWarning) as caught:
+        reference.with_values({f"{SYNC}.{field}": value})
+    assert [str(w.message) for w in caught] == [
+        f'gears[gear 3].synchroniser.{field} = {value:g}: has no effect while dog_contact is "rigid" (set dog_contact = '
+        '"compliant" to use it, or leave it out)']
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IgnoredSettingWarning)
+        reference.with_values({f"{SYNC}.{field}": value, f"{SYNC}.dog_contact": "compliant"})  # used: no warning
+        reference.with_values({f"{SYNC}.{field}": type(reference.gear(3).synchroniser).model_fields[field].default})
+
+
+def test_the_cli_prints_an_ignored_field_as_one_warning_line(capsys, tmp_path, reference):
+    with pytest.warns(IgnoredSettingWarning):
+        rigid = reference.with_values({f"{SYNC}.dog_contact_stiffness_n_um": 50.0})
+    path = tmp_path / "rigid.toml"
+    rigid.to_toml(path)
+    code, out, err = run_cli(capsys, "shift", "4-3", "--transmission", path)
+    assert code == 0 and "engaged" in out
+    assert [line for line in err.splitlines() if line.strip()] == [
+        'warning: gears[gear 3].synchroniser.dog_contact_stiffness_n_um = 50: has no effect while dog_contact is '
+        '"rigid" (set dog_contact = "compliant" to use it, or leave it out)']
