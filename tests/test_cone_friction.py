@@ -281,8 +281,11 @@ def test_trace_cone_torque_is_the_law_at_each_row(reference):
     slip = (rows.target_speed_rpm - rows.sleeve_speed_rpm).abs().to_numpy() * RPM
     mu = law.friction_coefficients(sync, slip * sync.mean_cone_radius, 0.0, rows.actuator_force_n.to_numpy())
     assert mu.max() > mu.min() * 1.05  # the friction moves along the engagement
+    P = shift_parameters(transmission, 3, result.metrics["sleeve_speed_rpm"] * RPM, temperature_c=0.0)
     np.testing.assert_allclose(rows.cone_torque_nm.abs().to_numpy(),
-                               result.metrics["cone_torque_nm"] * mu / sync.cone_friction, rtol=1e-13)
+                               P[hybrid.P_CONE] * mu / sync.cone_friction, rtol=1e-13)
+    # the metric is the law's torque at the first row of III (where the ring blocks), not cone_friction's
+    assert result.metrics["cone_torque_nm"] == pytest.approx(P[hybrid.P_CONE] * mu[0] / sync.cone_friction, rel=1e-12)
 
 
 def test_shift_prints_the_friction_range_it_used(reference, tmp_path, capsys):
@@ -302,9 +305,14 @@ def test_shift_prints_the_friction_range_it_used(reference, tmp_path, capsys):
     # --json carries the same range, and the constant law's single value
     code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", "--transmission", path, "--json")
     assert code == 0
+    P = shift_parameters(transmission, 3, m["sleeve_speed_rpm"] * RPM, temperature_c=0.0)
     assert json.loads(out)["cone_friction_used"] == {"law": "material", "cone_material": "brass", "lowest_friction": low,
                                                      "highest_friction": high, "over": "speed matching",
-                                                     "nominal_cone_friction": 0.1}
+                                                     "nominal_cone_friction": 0.1,
+                                                     "blocking_friction": pytest.approx(0.1 * m["cone_torque_nm"] / P[
+                                                         hybrid.P_CONE], rel=1e-12)}
+    # where the ring blocks (III's entry) the slip is the largest: brass's falling law is at its lowest there
+    assert json.loads(out)["cone_friction_used"]["blocking_friction"] == pytest.approx(low, abs=2e-4)
     assert 0.09 < low < high < 0.12
     code, out, _ = run_cli(capsys, "shift", "4-3", "--temperature-c", "0", "--json")
     used = json.loads(out)["cone_friction_used"]

@@ -13,6 +13,7 @@ import pytest
 from dctsync.shift import simulate_shift
 from dctsync.sweep import Study, StudyError, load_results, report, run
 from dctsync.sweep import runner
+from dctsync.transmission import IgnoredSettingWarning
 
 MATERIAL = "gears.*.synchroniser.cone_material"
 LAW = "gears.*.synchroniser.cone_friction_law"
@@ -167,6 +168,7 @@ def test_the_report_gives_failure_and_medians_by_name_and_leaves_names_out_of_ra
 DOG = "gears.*.synchroniser.dog_contact"
 
 
+@pytest.mark.filterwarnings("ignore::dctsync.transmission.IgnoredSettingWarning")  # asserted where the sweep runs
 def test_the_dog_contact_and_the_alignment_drawn_equal_simulate_shift_per_row(tmp_path):
     # issue 24 item 3: the sweep draws the dog contact (a name) and the alignment (a number) together
     study = Study.from_dict({"shifts": ["4-3"], "chunk_size": 4, "metrics": ["all"],
@@ -175,7 +177,8 @@ def test_the_dog_contact_and_the_alignment_drawn_equal_simulate_shift_per_row(tm
                                          "dog_alignment": {"low": 0.2, "high": 0.9},
                                          "gears.*.synchroniser.dog_contact_stiffness_n_um": {"values": [50.0]}}})
     out = tmp_path / "dog"
-    run(study, out, workers=1, progress=False)
+    with pytest.warns(IgnoredSettingWarning, match="dog_contact_stiffness_n_um = 50: has no effect"):
+        run(study, out, workers=1, progress=False)  # the rigid rows' transmission: the stiffness is not read
     frame = load_results(out)
     assert set(frame[DOG]) == {"rigid", "compliant"} and frame[DOG].map(type).eq(str).all()
     transmission = study.load_transmission()

@@ -218,48 +218,104 @@ def friction_slots(synchroniser, temperature_c: float, out: np.ndarray) -> None:
         out[LAW] = CONSTANT_LAW
 
 
-def friction_coefficients(synchroniser, sliding_speed_m_s, temperature_c: float, sleeve_force_n, static=False):
+def friction_coefficients(synchroniser, sliding_speed_m_s, temperature_c: float, sleeve_force_n=None, static=False, *,
+                          pressure_pa=None):
     """The synchroniser's cone friction coefficient [-] at each sliding speed [m/s] and sleeve force [N].
 
     The same kernel the engine integrates with (:func:`friction_coefficient`), at oil ``temperature_c`` [°C]; the
-    mean contact pressure is that of the force (:func:`pressure_per_newton`). ``static``: the static value.
+    mean contact pressure is that of the force (:func:`pressure_per_newton`), or ``pressure_pa`` [Pa] instead of a
+    force (a cone of another size: the sizing's closed forms). ``static``: the static value.
     """
     from dctsync import _validation as check
 
-    speeds, forces = np.broadcast_arrays(check.non_negative("sliding_speed_m_s", sliding_speed_m_s),
-                                         check.non_negative("sleeve_force_n", sleeve_force_n))
-    temperature_c = float(check.finite("temperature_c", temperature_c))
+    if (sleeve_force_n is None) == (pressure_pa is None):
+        raise ValueError("friction_coefficients: give sleeve_force_n or pressure_pa, one of them")
     block = np.empty(N_SLOTS)
+    temperature_c = float(check.finite("temperature_c", temperature_c))
     friction_slots(synchroniser, float(temperature_c), block)
+    if pressure_pa is None:
+        speeds, forces = np.broadcast_arrays(check.non_negative("sliding_speed_m_s", sliding_speed_m_s),
+                                             check.non_negative("sleeve_force_n", sleeve_force_n))
+        pressures = np.ascontiguousarray(forces).ravel() * block[PRESSURE_PER_NEWTON]
+    else:
+        speeds, pressures = np.broadcast_arrays(check.non_negative("sliding_speed_m_s", sliding_speed_m_s),
+                                                check.non_negative("pressure_pa", pressure_pa))
+        pressures = np.ascontiguousarray(pressures, dtype=float).ravel()
     out = np.empty(speeds.size)
-    _coefficients(np.ascontiguousarray(speeds).ravel(), float(temperature_c),
-                  np.ascontiguousarray(forces).ravel() * block[PRESSURE_PER_NEWTON], block, bool(static), out)
+    _coefficients(np.ascontiguousarray(speeds).ravel(), float(temperature_c), pressures, block, bool(static), out)
     return out.reshape(speeds.shape) if speeds.ndim else float(out[0])
+
+
+#: The stated validity of the bundled material laws (docs/cone-friction.md, "Validity"): sliding speed [m/s], oil
+#: temperature [°C] and mean contact pressure [MPa]; outside them the exponentials extrapolate without a limit.
+MATERIAL_LAW_VALIDITY = {"sliding_speed_m_s": (0.0, 15.0), "temperature_c": (-20.0, 120.0), "pressure_mpa": (0.5, 5.0)}
+
+
+def law_validity_notes(synchroniser, temperature_c: float, sliding_speed_m_s: float, pressure_pa: float) -> list[str]:
+    """Sentences naming where a run's friction law is used outside its stated range (empty: inside, or the constant law).
+
+    ``sliding_speed_m_s`` is the largest sliding speed of the run (from 0: the slip falls to synchronism),
+    ``pressure_pa`` its mean contact pressure. A material law's ranges are :data:`MATERIAL_LAW_VALIDITY`; a table's
+    are its own points (held beyond the last speed and outside its temperatures), with no claim on the pressure.
+    """
+    law = synchroniser.cone_friction_law
+    if law == "material":
+        low_v, high_v = MATERIAL_LAW_VALIDITY["sliding_speed_m_s"]
+        low_t, high_t = MATERIAL_LAW_VALIDITY["temperature_c"]
+        low_p, high_p = MATERIAL_LAW_VALIDITY["pressure_mpa"]
+        what = f"cone friction: the {synchroniser.cone_material} material law"
+        pressure_mpa = pressure_pa * 1e-6
+        checks = ((sliding_speed_m_s > high_v, f"sliding speed above {high_v:g} m/s"),
+                  (not low_t <= temperature_c <= high_t, f"oil outside {low_t:g} to {high_t:g} °C"),
+                  (pressure_mpa < low_p, f"mean contact pressure below {low_p:g} MPa"),
+                  (pressure_mpa > high_p, f"mean contact pressure above {high_p:g} MPa"))
+        where = "its stated validity (docs/cone-friction.md): the exponentials extrapolate"
+    elif law == "table":
+        speeds = synchroniser.cone_friction_table_sliding_speeds_m_s
+        temperatures = synchroniser.cone_friction_table_temperatures_c or []
+        what = "cone friction: the table law"
+        checks = ((sliding_speed_m_s > speeds[-1], f"sliding speed above the table's last, {speeds[-1]:g} m/s"),
+                  (bool(temperatures) and not temperatures[0] <= temperature_c <= temperatures[-1],
+                   f"oil outside the table's {temperatures[0]:g} to {temperatures[-1]:g} °C" if temperatures else ""))
+        where = "its points: the value is held from the nearest point"
+    else:
+        return []
+    return [f"{what} run with {text}, outside {where}" for broken, text in checks if broken]
 
 
 #: Sliding speeds sampled by :func:`friction_range` from synchronism to the slip at the start of speed matching.
 RANGE_SAMPLES = 129
 
 
-def friction_range(synchroniser, temperature_c: float, slip_rpm: float, sleeve_force_n: float) -> tuple[float, float]:
-    """(lowest, highest) dynamic cone friction coefficient [-] over a speed matching from ``slip_rpm`` to 0.
+def friction_range(synchroniser, temperature_c: float, slip_rpm: float, sleeve_force_n: float,
+                   end_slip_rpm: float = 0.0) -> tuple[float, float]:
+    """(lowest, highest) dynamic cone friction coefficient [-] over a speed matching from ``slip_rpm`` to ``end_slip_rpm``.
 
-    In speed matching the slip falls monotonically from its start to 0 at the force of the phase (``sleeve_force_n``
-    [N]; the mean force under a force law that still changes), so the law's range over the phase is its range over
-    those sliding speeds, sampled at :data:`RANGE_SAMPLES` evenly spaced points, both ends included.
+    In speed matching the slip moves monotonically from its start toward 0 at the force of the phase
+    (``sleeve_force_n`` [N]; the mean force under a force law that still changes); a finished one reaches 0 (the
+    default end), a stalled one stops at ``end_slip_rpm``. The law's range over the phase is its range over those
+    sliding speeds, sampled at :data:`RANGE_SAMPLES` evenly spaced points, both ends included.
     """
-    slip = abs(float(slip_rpm)) * math.pi / 30.0
-    speeds = np.linspace(0.0, slip * synchroniser.mean_cone_radius, RANGE_SAMPLES)
+    ends = sorted((abs(float(slip_rpm)) * math.pi / 30.0, abs(float(end_slip_rpm)) * math.pi / 30.0))
+    speeds = np.linspace(ends[0] * synchroniser.mean_cone_radius, ends[1] * synchroniser.mean_cone_radius, RANGE_SAMPLES)
     mu = friction_coefficients(synchroniser, speeds, temperature_c, float(sleeve_force_n))
     return float(mu.min()), float(mu.max())
 
 
-def speed_matching_range(synchroniser, temperature_c: float, metrics) -> tuple[float, float]:
+def speed_matching_range(synchroniser, temperature_c: float, metrics, final_slip_rpm: float = math.nan) -> tuple[float, float]:
     """(lowest, highest) dynamic cone friction [-] a run's speed matching used (:func:`friction_range` from its
     ``speed_matching_slip_rpm`` at its ``synchronising_force_n``, else its ``sleeve_force_n``); NaNs without a
-    speed matching. ``metrics``: a :attr:`dctsync.shift_result.ShiftResult.metrics` mapping."""
+    speed matching. ``metrics``: a :attr:`dctsync.shift_result.ShiftResult.metrics` mapping. A speed matching that
+    did not finish (no ``speed_matching_time_s``: a stall, a timeout in it) covered the slips from its start to the
+    run's end only, ``final_slip_rpm`` (:attr:`~dctsync.shift_result.ShiftResult.final_slip_rpm`); without it the
+    range is unknown (NaNs)."""
     if not math.isfinite(metrics["speed_matching_slip_rpm"]):
         return math.nan, math.nan
+    end = 0.0
+    if not math.isfinite(metrics["speed_matching_time_s"]):
+        if not math.isfinite(final_slip_rpm):
+            return math.nan, math.nan
+        end = final_slip_rpm
     force = metrics["synchronising_force_n"]
     return friction_range(synchroniser, temperature_c, metrics["speed_matching_slip_rpm"],
-                          force if math.isfinite(force) else metrics["sleeve_force_n"])
+                          force if math.isfinite(force) else metrics["sleeve_force_n"], end)

@@ -18,6 +18,7 @@ import numba
 import numpy as np
 
 from dctsync import _validation as check
+from dctsync import cone_friction as law
 from dctsync import thermal
 from dctsync._text import NOT_APPLICABLE  # noqa: F401  (where the report finds it beside undefined_reason)
 from dctsync.engine import model as hybrid
@@ -172,6 +173,19 @@ def _metrics_rows(P, C, y, outcome, area_mm2, engine_speed, paper, target_ratio)
     return out
 
 
+@numba.njit(cache=True)
+def _blocking_friction_ratio(P, C, y, i):
+    """A friction law's ``mu / cone_friction`` [-] where the ring blocks: at III's entry, the slip and force of that
+    moment and the case's oil (the state of the engine's eq 16 check); without a III, at the run's end (where a
+    ``no_blocking`` run's ring failed to block)."""
+    slip = C[i, hybrid.C_SLIP_MATCH_START]
+    t = C[i, hybrid.C_ENTRY_TIME + hybrid.SPEED_MATCHING]
+    if not np.isfinite(slip):
+        slip = y[i, hybrid.OMEGA] - P[i, hybrid.P_SLEEVE_SPEED]
+        t = C[i, hybrid.C_END_TIME]
+    return hybrid.friction_ratio(slip, hybrid.force_fraction(t, P[i]), P[i])
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _metrics_row(P, C, y, i, outcome, area_mm2, engine_speed, paper, target_ratio, out):
     """Row ``i`` of :func:`metrics_table`, columns in the order of :data:`METRIC_NAMES`."""
@@ -197,6 +211,8 @@ def _metrics_row(P, C, y, i, outcome, area_mm2, engine_speed, paper, target_rati
     t_match = durations[2] if matched else nan
     inertia = P[i, hybrid.P_INERTIA]
     cone = P[i, hybrid.P_CONE]
+    if P[i, hybrid.P_MU_FIRST + law.LAW] != law.CONSTANT_LAW:  # the constant law's torque untouched, bit for bit
+        cone = cone * _blocking_friction_ratio(P, C, y, i)
     slip0 = C[i, hybrid.C_SLIP_MATCH_START]
     has_slip = np.isfinite(slip0)
     direction = C[i, hybrid.C_CONE_DIRECTION] if has_slip else nan

@@ -72,7 +72,7 @@ from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shi
 )
 from dctsync.sections import Actuator
 from dctsync.transmission import Transmission
-from dctsync.validity import validity_plan
+from dctsync.validity import friction_law_notes, validity_plan
 
 RTOL = {"compiled": 1e-10, "reference": 1e-10}
 MAX_RECORDS = 20_000
@@ -264,6 +264,7 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
         reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_Deferred(_events, C), metrics=_Deferred(_metrics, row),
         extrapolation_reasons=list(prepared.notes), thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
         force_profile=_force_profile_copy(prepared.force_profile), drag_surrogate_bound_nm=bound,
+        final_slip_rpm=float(final_state[hybrid.OMEGA] - P[hybrid.P_SLEEVE_SPEED]) / RPM,
         open_clutch=_Deferred(cooling.film_summary, model, transmission, P, C, prepared.initial_speed, final_state,
                               prepared.open_flow_l_min, prepared.flow_changes),
     )
@@ -386,11 +387,14 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
         notes[initial_speed] = _case(transmission, target, engaged, sleeve_speed, temperature_c,
                                      open_flow_l_min)[4].notes(temperature_c, initial_speed)
     synchroniser = transmission.gear(target).synchroniser
+    run_notes = tuple(notes[initial_speed])
+    if synchroniser.cone_friction_law != "constant":  # the law's stated range, at this run's slip and force
+        run_notes += tuple(friction_law_notes(synchroniser, temperature_c, initial_speed, sleeve_speed, P[hybrid.P_FORCE]))
     row_constants = (float(synchroniser.cone_area_mm2), float(model.engine_speed), model.variant == "paper",
                      float(model.target_ratio), *thermal.thermal_constants(synchroniser))
     return _Prepared(transmission=transmission, shift=f"{engaged}-{target}", engaged=engaged, target=target,
                      temperature_c=temperature_c, model=model, arrays=model.arrays, initial_speed=initial_speed, P=P,
-                     atol=hybrid.absolute_tolerances(sleeve_speed, energy_scale), notes=tuple(notes[initial_speed]),
+                     atol=hybrid.absolute_tolerances(sleeve_speed, energy_scale), notes=run_notes,
                      force_profile=force_profile_record(actuator), row_constants=row_constants,
                      open_flow_l_min=float(start_flow), flow_changes=changes, film_dynamic=dynamic)
 

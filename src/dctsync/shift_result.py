@@ -88,6 +88,9 @@ class ShiftResult:
     #: The open clutch's oil in this shift (:func:`dctsync.cooling.film_summary`): its pack, film model, flow
     #: at the start and changes, the oil share of its gaps at the start and the end, the film's time constant.
     open_clutch: dict = _OnAccess(dict)
+    #: The slip (target gear's speed minus the sleeve's) where the run ended [rpm]: where a speed matching that did
+    #: not finish (a stall) stopped (:func:`dctsync.cone_friction.speed_matching_range`).
+    final_slip_rpm: float = math.nan
 
     def __getstate__(self):
         # the open-clutch summary is built before pickling: deferred, it would carry the transmission and the

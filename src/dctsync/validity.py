@@ -240,6 +240,22 @@ def validity_notes(transmission: Transmission, model: ShiftDragModel, start_spee
     return validity_plan(transmission, model).notes(model.temperature_c, start_speed)
 
 
+def friction_law_notes(synchroniser, temperature_c: float, start_speed: float, sleeve_speed: float,
+                       sleeve_force_n: float) -> list[str]:
+    """Reasons a run's cone friction law is used outside its stated range (:func:`dctsync.cone_friction.law_validity_notes`).
+
+    As for the drag, the idler goes from its start speed [rad/s] to the sleeve's: the sliding speed at the mean cone
+    radius runs from ``|start - sleeve| R_C`` down to 0; the pressure is that of the settled sleeve force [N] on
+    the cones. Empty under the constant law.
+    """
+    if synchroniser.cone_friction_law == "constant":
+        return []
+    from dctsync.cone_friction import law_validity_notes, pressure_per_newton
+
+    return law_validity_notes(synchroniser, float(temperature_c), abs(float(start_speed) - float(sleeve_speed))
+                              * synchroniser.mean_cone_radius, float(sleeve_force_n) * pressure_per_newton(synchroniser))
+
+
 def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
                  cone_friction=None, kinematics=None, params=None) -> np.ndarray:
     """Whether each run (temperature [°C], start speed [rad/s], cone friction, kinematics, element tables) is an
@@ -248,4 +264,5 @@ def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_
     return np.logical_or.reduce(list(checks.values()))
 
 
-__all__ = ["ValidityPlan", "element_speed_limit", "extrapolated", "validity_checks", "validity_notes", "validity_plan"]
+__all__ = ["ValidityPlan", "element_speed_limit", "extrapolated", "friction_law_notes", "validity_checks", "validity_notes",
+           "validity_plan"]

@@ -230,11 +230,17 @@ def cone_friction_used(result, synchroniser) -> dict:
     (:func:`dctsync.cone_friction.speed_matching_range`; NaN without one), for the text and the JSON."""
     from dctsync.cone_friction import speed_matching_range
 
-    low, high = speed_matching_range(synchroniser, result.temperature_c, result.metrics)
+    from dctsync.synchroniser import cone_torque
+
+    low, high = speed_matching_range(synchroniser, result.temperature_c, result.metrics, result.final_slip_rpm)
+    nominal = cone_torque(result.metrics["sleeve_force_n"], synchroniser.n_cones, synchroniser.cone_friction,
+                          synchroniser.mean_cone_radius, math.radians(synchroniser.cone_angle_deg))
     return {"law": synchroniser.cone_friction_law,
             "cone_material": synchroniser.cone_material if synchroniser.cone_friction_law == "material" else None,
             "lowest_friction": low, "highest_friction": high, "over": "speed matching",
-            "nominal_cone_friction": synchroniser.cone_friction}
+            "nominal_cone_friction": synchroniser.cone_friction,
+            # the mu of cone_torque_nm (and of T_C/T_I): the law's where the ring blocks (III's entry)
+            "blocking_friction": synchroniser.cone_friction * result.metrics["cone_torque_nm"] / nominal}
 
 
 def _print_shift(result, synchroniser):
@@ -257,8 +263,8 @@ def _print_shift(result, synchroniser):
         low, high = used["lowest_friction"], used["highest_friction"]
         console.print(f"cone friction: {synchroniser.cone_friction_law} law"
                       f"{f' ({synchroniser.cone_material})' if synchroniser.cone_friction_law == 'material' else ''}, "
-                      f"mu {low:.4f} to {high:.4f} over speed matching (T_C above is at cone_friction "
-                      f"{synchroniser.cone_friction:g})", highlight=False)
+                      f"mu {low:.4f} to {high:.4f} over speed matching (T_C above is at mu "
+                      f"{used['blocking_friction']:.4f}, where the ring blocks)", highlight=False)
     for reason in result.extrapolation_reasons:
         console.print(f"[yellow]extrapolated[/]: {escape(reason)}", markup=True, highlight=False)
     timeline = _table("Phase timeline")

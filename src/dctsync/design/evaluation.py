@@ -120,6 +120,47 @@ def chamfer_angle_for_margin(margin, n_cones, cone_friction, mean_cone_diameter_
     return np.degrees(np.arctan(np.maximum(tangent, 0.0)))
 
 
+def blocking_friction(synchroniser, geometry, states, forces_n) -> np.ndarray | float:
+    """The cone friction [-] the closed forms (:func:`blocking_margin`, :func:`chamfer_angle_for_margin`) take.
+
+    The constant law: ``cone_friction``, as always. A friction law: its value where the ring blocks, as the
+    engine's eq 16 check takes it (at III's entry), estimated without a run: the sliding speed of each case's
+    free-wheeling slip at the row's mean cone radius, the case's oil, and the mean contact pressure of each
+    force of ``forces_n`` [N] on the row's cone; the lowest over the cases and forces (the least margin), one
+    value per row of ``geometry`` (``n_cones, mean_cone_diameter_mm, cone_angle_deg, ...``). ``states`` are
+    ``(|slip| [rad/s], temperature [°C])`` pairs (:func:`blocking_states`).
+    """
+    if synchroniser.cone_friction_law == "constant" or not states:
+        return synchroniser.cone_friction
+    from dctsync.cone_friction import friction_coefficients
+
+    geometry = np.atleast_2d(np.asarray(geometry, dtype=float))
+    diameter, angle = geometry[:, 1], np.radians(geometry[:, 2])
+    area_per_cone = math.pi * diameter * 2.0 * synchroniser.cone_half_generatrix_mm * 1e-6  # [m²]
+    lowest = np.full(len(geometry), np.inf)
+    for slip, temperature_c in states:
+        for force in forces_n:
+            mu = friction_coefficients(synchroniser, slip * diameter / 2000.0, temperature_c,
+                                       pressure_pa=float(force) / (np.sin(angle) * area_per_cone))
+            lowest = np.minimum(lowest, mu)
+    return lowest
+
+
+def blocking_states(transmission: Transmission, cases) -> tuple:
+    """``(|slip| [rad/s], temperature [°C])`` of each case (``shift``, ``temperature_c``, ``output_speed_rpm``)
+    where its ring blocks, estimated as the free-wheeling slip of the transmission as given (the drag moves the
+    gear little in phases I and II); what :func:`blocking_friction` reads."""
+    states = []
+    for case in cases:
+        model = _case(transmission, case.shift, float(case.temperature_c), float(case.output_speed_rpm) * RPM).model
+        try:
+            start = solve_free_wheel(model)
+        except NoEquilibriumError:
+            start = model.locked_speed
+        states.append((abs(float(start) - float(model.sleeve_speed)), float(case.temperature_c)))
+    return tuple(states)
+
+
 _CACHE_SIZE = 4096
 _CHECKED: dict = {}
 _CASES: dict = {}
@@ -301,8 +342,9 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
     Returns
     -------
     pandas.DataFrame
-        The design columns, ``cone_area_mm2``, ``blocking_margin`` (``T_C / T_I``), ``outcome``,
-        ``reason`` and every metric of :data:`dctsync.shift.METRIC_NAMES`, one row per design.
+        The design columns, ``cone_area_mm2``, ``blocking_margin`` (``T_C / T_I``; under a cone friction law
+        with the law's friction where the ring blocks, as ``cone_torque_nm``), ``outcome``, ``reason`` and every
+        metric of :data:`dctsync.shift.METRIC_NAMES`, one row per design.
     """
     engaged, target = transmission.shift_pair(shift)
     temperature_c = transmission.check_temperature(temperature_c, one=True)
@@ -386,7 +428,9 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
     ran = status == batch.FREE_WHEEL_OK
     columns = {name: designs[:, k] for k, name in enumerate(VARIABLES)}
     columns["cone_area_mm2"] = area
-    columns["blocking_margin"] = P[:, hybrid.P_CONE] / P[:, hybrid.P_INDEX]
+    # T_C / T_I (eq 16) with the cone torque of the metrics: under a friction law its mu where the ring blocks
+    cone = np.where(np.isnan(table["cone_torque_nm"]), P[:, hybrid.P_CONE], table["cone_torque_nm"])
+    columns["blocking_margin"] = cone / P[:, hybrid.P_INDEX]
     columns["outcome"] = np.array([hybrid.OUTCOMES[int(c)] if ok else "error" for c, ok in zip(outcome, ran)], dtype=object)
     columns["reason"] = np.array([hybrid.REASONS[int(r)] if ok else "no free-wheeling speed: the drags have no balance"
                                   for r, ok in zip(np.nan_to_num(C[:, hybrid.C_REASON]), ran)], dtype=object)

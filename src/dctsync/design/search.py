@@ -30,6 +30,7 @@ from dctsync.design.evaluation import (
     RTOL,
     Requirements,
     _check_output_speed,
+    blocking_friction,
     chamfer_angle_for_margin,
     evaluate,
     evaluate_rows,
@@ -140,6 +141,10 @@ class _Problem:
     reference: dict
     bounds: dict  # geometry name -> (low, high), or a fixed value as (v, v)
     thermal_limits: tuple  # (work [J/mm²], mean power [W/mm²])
+    # Under a cone friction law: where each case's ring blocks (evaluation.blocking_states) and the force bounds [N],
+    # the states and forces of the closed forms' friction (evaluation.blocking_friction); empty: cone_friction.
+    blocking_states: tuple = ()
+    force_range: tuple = ()
 
 
 def _bounds(variables: dict, name: str, default: float) -> tuple[float, float]:
@@ -147,12 +152,21 @@ def _bounds(variables: dict, name: str, default: float) -> tuple[float, float]:
     return float(low), float(high)
 
 
-def _chamfer(problem: _Problem, sync, geometry: np.ndarray, requirements: Requirements) -> np.ndarray:
-    """The chamfer angle of each geometry row: fixed, or the steepest with the required blocking margin."""
+def _chamfer(problem: _Problem, sync, geometry: np.ndarray, requirements: Requirements, forces=None) -> np.ndarray:
+    """The chamfer angle of each geometry row: fixed, or the steepest with the required blocking margin.
+
+    Under a cone friction law the margin is at the law's friction where the ring blocks, which depends on the
+    contact pressure: ``forces`` [N] (one per row) give it; without them the force bounds' (the lower friction).
+    """
     low, high = problem.bounds["chamfer_angle_deg"]
     if low == high:
         return np.full(len(geometry), low)
-    needed = chamfer_angle_for_margin(requirements.min_blocking_margin * (1.0 + 1e-6), geometry[:, 0], sync.cone_friction,
+    if forces is None or not problem.blocking_states:
+        friction = blocking_friction(sync, geometry, problem.blocking_states, problem.force_range)
+    else:
+        friction = np.array([blocking_friction(sync, row[None, :], problem.blocking_states, [force])[0]
+                             for row, force in zip(geometry, np.broadcast_to(forces, len(geometry)))])
+    needed = chamfer_angle_for_margin(requirements.min_blocking_margin * (1.0 + 1e-6), geometry[:, 0], friction,
                                       geometry[:, 1], geometry[:, 2], sync.chamfer_pitch_diameter_mm, sync.chamfer_friction)
     return np.clip(np.ceil(needed * 100.0) / 100.0, low, high)
 
@@ -165,6 +179,16 @@ def _feasible(transmission, problem, designs, requirements, drag, time_limit_s, 
     """
     ok = np.ones((len(designs), len(problem.cases)), dtype=bool)
     frames = []
+    if problem.blocking_states and problem.bounds["chamfer_angle_deg"][0] != problem.bounds["chamfer_angle_deg"][1]:
+        # under a friction law the chamfer that meets the margin follows each design's force (its pressure)
+        sync = transmission.gear(problem.gear).synchroniser
+        if detail:
+            designs = designs.copy()
+            designs["chamfer_angle_deg"] = _chamfer(problem, sync, designs[list(GEOMETRY)].to_numpy(float), requirements,
+                                                    designs["sleeve_force_n"].to_numpy(float))
+        else:
+            designs = np.array(designs, dtype=float)
+            designs[:, 4] = _chamfer(problem, sync, designs[:, 1:], requirements, designs[:, 0])
     if not detail:
         from dctsync.shift import check_sleeve_force
 
@@ -183,7 +207,8 @@ def _feasible(transmission, problem, designs, requirements, drag, time_limit_s, 
                                     time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"],
                                     second_bump_alignments=requirements.judged_alignments())
             ok[:, k] = meets_all(results, requirements, case.shift, problem.thermal_limits)
-        counter.advance(len(designs))
+        # each design once, and again at each other alignment its second bump is judged at
+        counter.advance(len(designs) * (1 + len(set(requirements.judged_alignments()) - {DOG_ALIGNMENT})))
     return (ok, frames) if detail else ok
 
 
@@ -312,4 +337,14 @@ def _least_area_design(base, problem, requirements, force, drag, time_limit_s, c
     if not ok.any():
         return None
     areas = np.where(ok, _area(geometry, sync.cone_half_generatrix_mm), np.inf)
-    return geometry[np.lexsort((geometry[:, 0], areas))[0]]
+    return _at_force(problem, sync, geometry[np.lexsort((geometry[:, 0], areas))[0]], requirements, force)
+
+
+def _at_force(problem, sync, geometry: np.ndarray, requirements, force: float) -> np.ndarray:
+    """``geometry`` with the chamfer that :func:`_feasible` judged it with at ``force`` (a friction law's: it
+    follows the force); unchanged under the constant law."""
+    if not problem.blocking_states or problem.bounds["chamfer_angle_deg"][0] == problem.bounds["chamfer_angle_deg"][1]:
+        return geometry
+    geometry = np.array(geometry, dtype=float)
+    geometry[3] = _chamfer(problem, sync, geometry[None, :], requirements, [force])[0]
+    return geometry

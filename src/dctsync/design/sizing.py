@@ -53,6 +53,7 @@ from dctsync.design.evaluation import (  # noqa: F401  (re-exported: evaluating 
     Requirements,
     _check_output_speed,
     blocking_margin,
+    blocking_states,
     chamfer_angle_for_margin,
     check_drag,
     default_temperatures,
@@ -68,6 +69,7 @@ from dctsync.design.search import (  # noqa: F401  (re-exported: these were dcts
     FORCE_TOLERANCE,
     Case,
     _area,
+    _at_force,
     _bisect_force,
     _bounds,
     _chamfer,
@@ -211,14 +213,16 @@ def size(transmission: Transmission, shifts=None, temperatures_c=None, requireme
     counter = _Counter(progress, label)
 
     problems = []
+    force_bounds = _bounds(variables, "sleeve_force_n", transmission.actuator.sleeve_force_n)
     for gear in sorted({target for _, target in pairs.values()}):
         sync = transmission.gear(gear).synchroniser
         reference = {name: float(getattr(sync, name)) for name in GEOMETRY}
         cases = [Case(f"{e}-{t}", temp, sleeve_speed(f"{e}-{t}")) for shift, (e, t) in pairs.items() if t == gear
                  for temp in temperatures]
         bounds = {name: _bounds(variables, name, reference[name]) for name in GEOMETRY}
-        problems.append(_Problem(gear, cases, reference, bounds, requirements.thermal_limits(sync)))
-    force_bounds = _bounds(variables, "sleeve_force_n", transmission.actuator.sleeve_force_n)
+        law = {} if sync.cone_friction_law == "constant" else {  # where the ring blocks, for the chamfer's closed form
+            "blocking_states": blocking_states(transmission, cases), "force_range": tuple(sorted(set(force_bounds)))}
+        problems.append(_Problem(gear, cases, reference, bounds, requirements.thermal_limits(sync), **law))
     if force_sharing not in ("shared", "per_synchroniser"):
         raise ValueError(f"force_sharing = {force_sharing!r}: must be 'shared' or 'per_synchroniser'")
 
@@ -253,7 +257,7 @@ def size(transmission: Transmission, shifts=None, temperatures_c=None, requireme
                 setter = max((g for g in chosen if chosen[g] is not None), key=lambda g: force[g], default=None)
             sized = _sized_transmission(transmission, force, chosen)
         if sized is not None and bool(cases["meets_all"].all()):
-            force, sized, cases = _polish(transmission, sized, problems, chosen, force, force_bounds, requirements, drag,
+            force, sized, cases, chosen = _polish(transmission, sized, problems, chosen, force, force_bounds, requirements, drag,
                                           time_limit_s, counter, force_sharing == "shared", setter, cases)
         designs = _design_table(transmission, problems, chosen, force, requirements, scans)
         figure_data = None
@@ -275,7 +279,7 @@ def _polish(transmission, sized, problems, chosen, force, force_bounds, requirem
 
     The search fixed the force on the scanned geometries with the other synchronisers at their
     reference cones; the final geometry, beside the final others, may need less. Kept only if the
-    verification with simulate_shift still meets every case.
+    verification with simulate_shift still meets every case. Returns ``(force, sized, cases, chosen)``.
     """
     counter.stage("least force of the sized designs", len(problems))
     lower = dict(force)
@@ -294,13 +298,17 @@ def _polish(transmission, sized, problems, chosen, force, force_bounds, requirem
         largest = max(lower[p.gear] for p in problems if chosen[p.gear] is not None)
         lower = {gear: largest for gear in lower}
     if all(lower[gear] >= force[gear] for gear in force if chosen[gear] is not None):
-        return force, sized, cases
+        return force, sized, cases, chosen
+    original = chosen
+    chosen = {gear: (geometry if geometry is None else _at_force(
+        next(p for p in problems if p.gear == gear), transmission.gear(gear).synchroniser, geometry, requirements,
+        lower[gear])) for gear, geometry in chosen.items()}  # a friction law's chamfer follows the force
     polished = _sized_transmission(transmission, lower, chosen)
     checked = _case_table(transmission, polished, problems, chosen, lower, requirements, drag, time_limit_s, setter)
     counter.advance(len(checked))
     if not bool(checked["meets_all"].all()):
-        return force, sized, cases
-    return lower, polished, checked
+        return force, sized, cases, original
+    return lower, polished, checked, chosen
 
 
 def _sized_transmission(transmission, force, chosen) -> Transmission | None:

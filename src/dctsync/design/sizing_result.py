@@ -23,6 +23,7 @@ from dctsync.design.evaluation import (
     RTOL,
     Requirements,
     _check_output_speed,
+    blocking_friction,
     blocking_margin,
     evaluate,
     evaluate_rows,
@@ -77,7 +78,10 @@ def _design_table(transmission, problems, chosen, force, requirements, scans) ->
         geometry = chosen[problem.gear]
         row = {"gear": problem.gear, "shifts": " ".join(sorted({c.shift for c in problem.cases})),
                "feasible": geometry is not None}
-        reference_margin = float(blocking_margin(sync.n_cones, sync.cone_friction, sync.mean_cone_diameter_mm,
+        reference_geometry = [float(getattr(sync, name)) for name in GEOMETRY]
+        friction = float(np.min(blocking_friction(sync, reference_geometry, problem.blocking_states,
+                                                  [transmission.actuator.sleeve_force_n])))
+        reference_margin = float(blocking_margin(sync.n_cones, friction, sync.mean_cone_diameter_mm,
                                                  sync.cone_angle_deg, sync.chamfer_pitch_diameter_mm, sync.chamfer_friction,
                                                  sync.chamfer_angle_deg))
         row["sleeve_force_n_reference"] = transmission.actuator.sleeve_force_n
@@ -89,7 +93,9 @@ def _design_table(transmission, problems, chosen, force, requirements, scans) ->
         row["cone_area_mm2_sized"] = (float(_area(geometry[None, :], sync.cone_half_generatrix_mm)[0])
                                       if geometry is not None else math.nan)
         row["blocking_margin_reference"] = reference_margin
-        row["blocking_margin_sized"] = (float(blocking_margin(geometry[0], sync.cone_friction, geometry[1], geometry[2],
+        sized_friction = (float(np.min(blocking_friction(sync, geometry, problem.blocking_states, [force[problem.gear]])))
+                          if geometry is not None else math.nan)
+        row["blocking_margin_sized"] = (float(blocking_margin(geometry[0], sized_friction, geometry[1], geometry[2],
                                                               sync.chamfer_pitch_diameter_mm, sync.chamfer_friction,
                                                               geometry[3])) if geometry is not None else math.nan)
         if geometry is None:

@@ -79,7 +79,7 @@ def linings_table(runs: list[LiningRun]) -> pd.DataFrame:
     rows = []
     for run in runs:
         m, sync = run.result.metrics, run.synchroniser
-        low, high = speed_matching_range(sync, run.temperature_c, m)
+        low, high = speed_matching_range(sync, run.temperature_c, m, run.result.final_slip_rpm)
         rows.append({
             "lining": run.lining, "cone_friction_law": sync.cone_friction_law,
             "cone_material": sync.cone_material, "temperature_c": run.temperature_c,

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from dctsync import operating
+from dctsync import cone_friction, operating
 from dctsync.engine import model as hybrid
 from dctsync.reflection import (
     RPM,
@@ -328,6 +328,12 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
                                                cone_friction=None if friction is None else friction[ran],
                                                kinematics=kinematics.take(ran),
                                                params=None if params is None else params[ran])
+        if synchroniser.cone_friction_law != "constant":  # the law's stated range, each run's (validity.friction_law_notes)
+            mu = hybrid.P_MU_FIRST
+            speeds = np.abs(initial[ran] - sleeve_speed[ran]) * P[ran, mu + cone_friction.RADIUS]
+            pressures = P[ran, hybrid.P_FORCE] * P[ran, mu + cone_friction.PRESSURE_PER_NEWTON]
+            extrapolated_runs[good] |= np.array([bool(cone_friction.law_validity_notes(synchroniser, t, v, p)) for t, v, p
+                                                 in zip(temperatures[ran].tolist(), speeds.tolist(), pressures.tolist())])
         apex[good] = flags["apex_crossings"]
 
     table = {"sample": samples["sample"], "shift": np.asarray(shifts, dtype=object)[samples["shift"]]}
