@@ -44,11 +44,11 @@ def run(reference):
     return simulate
 
 
-def _engine_run(transmission, dog_alignment=0.4):
+def _engine_run(transmission, dog_alignment=0.4, sleeve_force_n=None):
     """A recorded compiled run of the 4-3 at a constant drag and no sleeve damping: ``(P, C, times, states, phases)``."""
     transmission = transmission.with_values({"actuator.sleeve_damping_n_s_m": 0.0})
     model = build_drag_model(transmission, 3, 4, SLEEVE, 40.0)
-    P = shift_parameters(transmission, 3, SLEEVE, dog_alignment=dog_alignment, drag=DRAG)
+    P = shift_parameters(transmission, 3, SLEEVE, dog_alignment=dog_alignment, drag=DRAG, sleeve_force_n=sleeve_force_n)
     atol = hybrid.absolute_tolerances(SLEEVE, 0.5 * P[hybrid.P_INERTIA] * (START - SLEEVE) ** 2)
     outcome, C, _, times, states, phases, n = compiled.simulate(START, P, model.arrays, RTOL["compiled"], atol, True,
                                                                 20_000)
@@ -276,6 +276,51 @@ def test_compiled_and_reference_engines_agree(run):
             assert fast.metrics[name] == slow.metrics[name] > 0.0
         assert fast.metrics["dog_peak_contact_force_n"] == pytest.approx(slow.metrics["dog_peak_contact_force_n"],
                                                                         rel=1e-3)
+
+
+#: A long slide along the flank at a high stiffness: critically damped (no bounce), a weak actuator (120 N) and an
+#: alignment far from the apex. With the step capped at 1/100 of the contact period for the whole of VI, it ran
+#: out of MAX_STEPS (did_not_finish, VI ~36 ms at 0.14 µs steps).
+LONG_SLIDE = {"dog_contact_stiffness_n_um": 1e5, "dog_contact_restitution": 0.0}
+LONG_SLIDE_FORCE = 120.0  # [N]
+LONG_SLIDE_ALIGNMENT = 0.8
+
+
+def test_a_long_slide_at_high_stiffness_engages_the_step_capped_only_while_the_impact_is_resolved(reference):
+    """The step cap holds from the touch-down until the contact has settled (model._settle_time), then the step
+    controller takes over: at 1e5 N/µm the settled contact steps at h ω ≈ 3 (Dormand–Prince's stability limit, measured
+    median 3.2), 50 times the cap. At the settling, located in both engines, the penetration's rate is within the
+    stated fraction (1e-3) of ω times the largest compression; the engines agree (event times 1e-6 s, metrics 1e-5)."""
+    transmission = _compliant(reference, **LONG_SLIDE)
+    runs = [simulate_shift(transmission, "4-3", 40.0, dog_alignment=LONG_SLIDE_ALIGNMENT, engine=engine, record=False,
+                           sleeve_force_n=LONG_SLIDE_FORCE) for engine in ("compiled", "reference")]
+    fast, slow = runs
+    assert fast.outcome == slow.outcome == "engaged"
+    assert fast.metrics["duration_VI_s"] > compiled.MAX_STEPS * shift_parameters(
+        transmission, 3, SLEEVE, sleeve_force_n=LONG_SLIDE_FORCE)[hybrid.P_DOG_MAX_STEP]  # beyond the capped budget
+    for a, b in zip(fast.events, slow.events):
+        assert a["time_s"] == pytest.approx(b["time_s"], abs=1e-6)
+    for name in ("engagement_time_s", "dog_contact_impulse_n_s", "dog_speed_kick_rpm", "slip_at_lock_rpm"):
+        assert fast.metrics[name] == pytest.approx(slow.metrics[name], rel=1e-5), name
+    assert fast.metrics["dog_peak_contact_force_n"] == pytest.approx(slow.metrics["dog_peak_contact_force_n"], rel=1e-3)
+
+    P, C, times, states, phases = _engine_run(transmission, LONG_SLIDE_ALIGNMENT, LONG_SLIDE_FORCE)
+    lever, _, mass = _levers(P)
+    omega = math.sqrt(P[hybrid.P_DOG_STIFFNESS] / mass)
+    contact = np.flatnonzero(phases == hybrid.DOG_INDEXING)
+    steps = np.diff(times[contact])
+    cap = P[hybrid.P_DOG_MAX_STEP]
+    penetration = np.array([hybrid._penetration(np.ascontiguousarray(states[i]), P, C) for i in contact])
+    deepest = int(np.argmax(penetration))
+    rates = np.array([states[i, hybrid.V] - lever * _flank_direction(states[i], P, C) * (states[i, hybrid.OMEGA] - SLEEVE)
+                      for i in contact])
+    # the located settling: the time of the largest compression plus SETTLE_DECAY_TIMES decay times 2 m_eff / c
+    settle = times[contact[deepest]] + hybrid.SETTLE_DECAY_TIMES * 2.0 * mass / P[hybrid.P_DOG_DAMPING]
+    at = int(np.argmin(np.abs(times[contact] - settle)))
+    assert times[contact[at]] == pytest.approx(settle, abs=1e-9)
+    assert np.all(steps[:at] <= cap * (1.0 + 1e-9))  # capped from the touch-down to the settling
+    assert np.median(steps[at:]) * omega > 2.0  # then the step controller's (cap: h ω = 2π/100)
+    assert abs(rates[at]) < hybrid.SETTLED_FRACTION * omega * penetration[deepest]
 
 
 def test_the_default_contact_is_rigid_and_sets_no_contact_slots(reference):

@@ -18,6 +18,7 @@ import numpy as np
 from dctsync.engine.model import (
     C_END_TIME,
     C_REASON,
+    C_RESOLVING,
     C_THETA_ENTRY,
     DID_NOT_FINISH,
     DOG_INDEXING,
@@ -218,7 +219,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         growth = MAX_GROWTH
         if phase == NEUTRAL:  # the wait before the shift ends at a known time: stepped to it, not located
             h = min(h, -t)
-        elif phase == DOG_INDEXING and P[P_DOG_MAX_STEP] > 0.0:  # a compliant contact: steps resolve its force
+        elif phase == DOG_INDEXING and C[C_RESOLVING] != 0.0:  # a compliant contact's impact: steps resolve its force
             h = min(h, P[P_DOG_MAX_STEP])
         while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
             drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,

@@ -179,14 +179,18 @@ C_MATCH_START_SPEED = 38  # target speed at III's entry, the start of its peak-d
 # the bounces off it (compliant contact only), the gear speed kick of the largest magnitude over one landing's
 # impact [rad/s] (rigid: the plastic impact's jump; compliant: the change from touch-down to the largest
 # compression), the gear speed at the touch-down, 1 while a compliant contact is still compressing, and 1 while
-# the tooth flies after a bounce (its next landing or lock is not a first meeting of the teeth).
+# the tooth flies after a bounce (its next landing or lock is not a first meeting of the teeth). 1 while a compliant
+# contact's impact is being resolved (from the touch-down until it has settled: the integrators' steps are capped
+# then), and the time it settles [s] (:func:`_settle_time`; set at the largest compression).
 C_DOG_LANDINGS = 39
 C_DOG_BOUNCES = 40
 C_DOG_KICK = 41
 C_KICK_START_SPEED = 42
 C_COMPRESSING = 43
 C_IN_BOUNCE = 44
-N_CONTEXT = 45
+C_RESOLVING = 45
+C_SETTLE_TIME = 46
+N_CONTEXT = 47
 
 MAX_APEX_CROSSINGS = 3
 #: At the time limit in speed matching, a net torque toward synchronism below this fraction of the
@@ -473,8 +477,13 @@ def guards(phase, t, y, P, C, out):
         q = C[C_DIRECTION] * turned
         out[1] = q - C[C_Q_TARGET]
         out[2] = C[C_Q_MIN] - q
-        if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the largest compression, then the separation
-            out[3] = -_penetration_rate(y, P, C) if C[C_COMPRESSING] != 0.0 else -_penetration(y, P, C)
+        if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the largest compression, then the separation (or the settling)
+            if C[C_COMPRESSING] != 0.0:
+                out[3] = -_penetration_rate(y, P, C)
+            elif C[C_RESOLVING] != 0.0:
+                out[3] = max(-_penetration(y, P, C), t - C[C_SETTLE_TIME])
+            else:
+                out[3] = -_penetration(y, P, C)
     elif phase == ENGAGEMENT:
         out[1] = y[X] - C[C_X_END]
     for i in range(N_GUARDS):
@@ -579,6 +588,7 @@ def _land_on_dog_teeth(t, y, P, C):
         C[C_DOG_IMPULSE] = 0.0
     if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the tooth touches down; the contact force takes it from here
         C[C_COMPRESSING] = 1.0
+        C[C_RESOLVING] = 1.0
         C[C_KICK_START_SPEED] = y[OMEGA]
         C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
         return _enter(DOG_INDEXING, t, y, C)
@@ -605,25 +615,63 @@ def _record_kick(kick, C):
         C[C_DOG_KICK] = kick
 
 
+#: The compliant contact has settled this many decay times ``2 m_eff / c`` after its largest compression: the
+#: deviation of a damped linear oscillator released at rest from its quasi-static penetration is at most
+#: ``(1 + x) exp(-x)`` of its start at ``x`` decay times, for every damping ratio up to critical, and
+#: ``(1 + 9.2335) exp(-9.2335)`` = 1e-3 (:data:`SETTLED_FRACTION`).
+SETTLE_DECAY_TIMES = 9.2335
+SETTLED_FRACTION = 1e-3
+
+
+@numba.njit(cache=True)
+def _settle_time(t, P):
+    """When a compliant dog contact at its largest compression at ``t`` has settled [s] (inf without damping).
+
+    Released from rest at the deviation D0 from the quasi-static penetration, the linear spring-damper's deviation is
+    ``D0 exp(-σt) (cos ω_d t + σ/ω_d sin ω_d t)``, ``σ = c / (2 m_eff)`` (``1/m_eff = 1/m + λ κ / I``), whose
+    magnitude is at most ``D0 (1 + σt) exp(-σt)`` (|sin x| <= x): below :data:`SETTLED_FRACTION` of D0 after
+    :data:`SETTLE_DECAY_TIMES` ``/ σ``.
+    """
+    damping = P[P_DOG_DAMPING]
+    if damping <= 0.0:
+        return np.inf
+    lever = P[P_R_DOG] / P[P_TAN_DOG]
+    ratio = P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG]
+    decay = 0.5 * damping * (1.0 / P[P_MASS] + lever * ratio / P[P_INERTIA])
+    return t + SETTLE_DECAY_TIMES / decay
+
+
+@numba.njit(cache=True)
+def _go_on_in_contact(t, y, P, C):
+    """Re-enter VI in contact at ``t`` (the largest compression, the settling): the flank's travel measured from here."""
+    q = C[C_DIRECTION] * (y[THETA] - C[C_THETA_ENTRY])
+    C[C_Q_TARGET] -= q
+    C[C_Q_MIN] -= q
+    C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
+    return _enter(DOG_INDEXING, t, y, C)
+
+
 @numba.njit(cache=True)
 def _compliant_contact_event(guard, t, y, P, C):
     """A guard of the compliant dog contact fired in VI (or the phase ends while it compresses); the next phase.
 
     While the tooth compresses the flank, every exit records the landing's speed kick. Guard 3 is the largest
-    compression (the contact goes on, re-entered with the flank's travel measured from here) or, after it, the
-    separation: the tooth bounces off into free flight (phase V) until it lands again. Guards 1 and 2 are left
-    to the rigid contact's transitions (-1 returned).
+    compression (the contact goes on, re-entered with the flank's travel measured from here, and settles at
+    :func:`_settle_time`), then the settling (the contact goes on; the integrators' steps are no longer capped)
+    or the separation: the tooth bounces off into free flight (phase V) until it lands again. Guards 1 and 2 are
+    left to the rigid contact's transitions (-1 returned).
     """
     if C[C_COMPRESSING] != 0.0:
         _record_kick(y[OMEGA] - C[C_KICK_START_SPEED], C)
         if guard == 3:
             C[C_COMPRESSING] = 0.0
-            q = C[C_DIRECTION] * (y[THETA] - C[C_THETA_ENTRY])
-            C[C_Q_TARGET] -= q
-            C[C_Q_MIN] -= q
-            C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
-            return _enter(DOG_INDEXING, t, y, C)
+            C[C_SETTLE_TIME] = _settle_time(t, P)
+            return _go_on_in_contact(t, y, P, C)
     C[C_COMPRESSING] = 0.0
+    if guard == 3 and C[C_RESOLVING] != 0.0 and t - C[C_SETTLE_TIME] >= -_penetration(y, P, C):
+        C[C_RESOLVING] = 0.0  # settled (the guard's time part fired)
+        return _go_on_in_contact(t, y, P, C)
+    C[C_RESOLVING] = 0.0
     if guard == 3:
         C[C_DOG_BOUNCES] += 1.0
         C[C_IN_BOUNCE] = 1.0
