@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from contact_oscillator import oscillator_peak
 
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
@@ -79,16 +80,7 @@ def _first_peak(P, C, landing):
     direction = _flank_direction(landing, P, C)
     v0 = landing[hybrid.V] - lever * direction * (landing[hybrid.OMEGA] - P[hybrid.P_SLEEVE_SPEED])
     accel = P[hybrid.P_FORCE] / P[hybrid.P_MASS] - lever * direction * DRAG / P[hybrid.P_INERTIA]
-    omega = math.sqrt(k / mass)
-    zeta = c / (2.0 * math.sqrt(k * mass))
-    root = complex(-zeta * omega, omega * math.sqrt(1.0 - zeta * zeta))
-    static = mass * accel / k
-    a = complex(-static / 2.0, (-static / 2.0 * root.real - v0 / 2.0) / root.imag)
-    t = np.linspace(0.0, math.pi / root.imag, 200_001)
-    wave = a * np.exp(root * t)
-    delta = static + 2.0 * wave.real
-    rate = 2.0 * (root * wave).real
-    return float(np.max(k * delta + c * rate)), v0, mass, accel
+    return oscillator_peak(k, c, mass, accel, v0), v0, mass, accel
 
 
 # ----------------------------------------------------------------------------- limits

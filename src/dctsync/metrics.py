@@ -133,6 +133,7 @@ METRIC_NAMES = (
     "classical_design_energy_ratio", "classical_mean_drag_energy_ratio",
     "engine_speed_after_shift_rpm", "ring_impact_energy_j", "synchronising_force_n", "dog_peak_contact_force_n",
     "second_bump_ratio", "dog_contact_impulse_n_s", "dog_speed_kick_rpm", "dog_contact_count", "dog_bounce_count",
+    "ring_peak_contact_force_n", "first_bump_ratio", "ring_bounce_count",
 )
 
 
@@ -264,6 +265,10 @@ def _metrics_row(P, C, y, i, outcome, area_mm2, engine_speed, paper, target_rati
     reached = C[i, hybrid.C_DOG_CONTACT_SEEN] != 0.0  # the tooth tips reached the dog chamfers' apexes
     row[46] = C[i, hybrid.C_DOG_LANDINGS] if reached else nan
     row[47] = C[i, hybrid.C_DOG_BOUNCES] if reached else nan
+    # The compliant ring contact's first bump (NaN with the rigid stop, an impulse) and its bounces (NaN before III).
+    row[48] = C[i, hybrid.C_RING_PEAK_FORCE]
+    row[49] = row[48] / P[i, hybrid.P_FORCE]
+    row[50] = C[i, hybrid.C_RING_BOUNCES] if C[i, hybrid.C_ENTRY_TIME + hybrid.SPEED_MATCHING] >= 0.0 else nan
 
 
 #: The values :func:`_engagement_row` returns, in order (its last value is the binding limit's code).

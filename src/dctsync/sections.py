@@ -183,6 +183,19 @@ class Synchroniser(_Section):
     dog_contact_restitution: float = quantity(0.0, 1.0, "", "Coefficient of restitution of the compliant "
                                               "dog-chamfer contact (1 elastic, 0 critically damped)",
                                               "a fraction; 0.5 assumed for oiled steel teeth", default=0.5)
+    # Ring-chamfer contact (docs/engine.md, "Compliant ring-chamfer contact"): the sleeve's arrival on the blocked ring.
+    ring_contact: Literal["rigid", "compliant"] = Field("rigid", description=(
+        "Contact of the sleeve teeth on the blocking ring's chamfers at speed matching's start: rigid (a plastic stop, "
+        "the default) or compliant (a spring-damper of ring_contact_stiffness_n_um and ring_contact_restitution: the "
+        "first force peak, bounces; the cone is pressed by the contact force until it settles)."))
+    ring_contact_stiffness_n_um: float | None = quantity(
+        1.0, 1.0e5, "N/µm", "Normal stiffness of the compliant ring-chamfer contact, all teeth together (derived "
+        "from the teeth when omitted: 14 N/(mm µm) x dog_contact_height_mm x dog_teeth)",
+        "ISO 6336-1 single tooth-pair stiffness 14 N/(mm um) over 0.5-20 mm and 6-200 teeth, with margin",
+        default=None)
+    ring_contact_restitution: float = quantity(0.0, 1.0, "", "Coefficient of restitution of the compliant "
+                                               "ring-chamfer contact (1 elastic, 0 critically damped)",
+                                               "a fraction; 0.5 assumed for oiled steel on brass", default=0.5)
     clash_slip_rpm: float = quantity(1.0, 5000.0, "rpm", "Slip at dog-tooth contact above which the teeth clash", ASSUMED)
     cone_contact_mm: float = quantity(0.1, 20.0, "mm", "Sleeve travel from neutral to cone contact",
                                       "paper eq 20: 2 mm; plausibility, assumed")

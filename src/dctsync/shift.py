@@ -63,7 +63,7 @@ from dctsync.shift_result import (  # noqa: F401  (re-exported: these were dctsy
 )
 from dctsync.surrogate import should_use_surrogate, surrogate_bound, surrogate_model
 from dctsync.synchroniser import (_chamfer_force_factors_kernel, _chamfer_torque_kernel, _cone_torque_kernel,
-                                  dog_contact_slots)
+                                  dog_contact_slots, ring_contact_slots)
 from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shift's)
     MAX_RESAMPLED_ROWS,
     PRE_EVENT_NUDGE_S,
@@ -127,6 +127,8 @@ def shift_parameters(transmission: Transmission, target: int, sleeve_speed: floa
     cone_friction.friction_slots(sync, temperature_c, P[hybrid.P_MU_FIRST:hybrid.P_MU_FIRST + cone_friction.N_SLOTS])
     P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING], P[hybrid.P_DOG_MAX_STEP] = dog_contact_slots(
         sync, actuator.sleeve_mass_kg, gear.reflected_inertia_kgm2)
+    P[hybrid.P_RING_STIFFNESS], P[hybrid.P_RING_DAMPING], P[hybrid.P_RING_MAX_STEP] = ring_contact_slots(
+        sync, actuator.sleeve_mass_kg)
     _run_slots(P, dog_alignment, drag, time_limit_s)
     return P
 

@@ -182,7 +182,7 @@ class ShiftResult:
 #: Metrics measured from a phase on (after unblocking: travel to the dog teeth, V): a run that ended
 #: before it has none, though the kernel leaves the 0 it started from (data files keep that 0).
 MEASURED_FROM_PHASE = {"max_slip_after_unblocking_rpm": "V", "slip_at_dog_contact_rpm": "V", "slip_at_lock_rpm": "VI",
-                       "dog_contact_count": "V", "dog_bounce_count": "V"}
+                       "dog_contact_count": "V", "dog_bounce_count": "V", "ring_bounce_count": "III"}
 
 
 _PHASE_ORDER = ("I", "II", "III", "IV", "V", "VI")

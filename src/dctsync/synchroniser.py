@@ -226,6 +226,27 @@ def dog_contact_slots(sync, mass_kg, inertia_kgm2):
                                sync.dog_radius, mass_kg, inertia_kgm2, sync.dog_contact_restitution)
 
 
+def ring_contact_slots(sync, mass_kg):
+    """``(axial stiffness [N/m], damping [N s/m], largest step [s])`` of the ring-chamfer contact; zeros when rigid.
+
+    The dog contact's law (:func:`dog_contact_slots`) on the blocked ring's chamfers: normal stiffness
+    ``sync.ring_contact_stiffness_n_um``, or :data:`TOOTH_PAIR_STIFFNESS_N_M2` times ``dog_contact_height_mm`` times
+    ``dog_teeth`` (every sleeve tooth presses a ring chamfer: as many as the sleeve's teeth, assumed; the steel pair's
+    value, an upper bound for a brass ring), axial ``k = k_n a sin ζ`` with the ring chamfer's angle and friction,
+    damping from ``ring_contact_restitution``. The ring does not turn in III: the penetration is the sleeve's travel,
+    and the mass it sees the sleeve's.
+    """
+    if sync.ring_contact == "rigid":
+        return 0.0, 0.0, 0.0
+    mass_kg = _one(check.positive, "mass_kg", mass_kg)
+    if sync.ring_contact_stiffness_n_um is None:
+        normal = TOOTH_PAIR_STIFFNESS_N_M2 * (sync.dog_contact_height_mm / 1000.0) * sync.dog_teeth
+    else:
+        normal = sync.ring_contact_stiffness_n_um * 1.0e6
+    return _dog_contact_kernel(normal, math.radians(sync.chamfer_angle_deg), sync.chamfer_friction,
+                               sync.chamfer_radius, mass_kg, math.inf, sync.ring_contact_restitution)
+
+
 def _dog_contact_kernel(normal_stiffness, angle, friction, radius, mass, inertia, restitution):
     """:func:`dog_contact_slots` from the normal stiffness [N/m], the chamfer angle [rad], its friction, the dog
     radius [m], the sleeve mass [kg], the reflected inertia [kg m²] and the restitution (the sweeps call it per

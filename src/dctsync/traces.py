@@ -110,7 +110,9 @@ def _contact_forces(model, P, C, times, states, phases):
     for row in np.flatnonzero(np.isin(phases, (hybrid.SPEED_MATCHING, hybrid.UNBLOCKING, hybrid.DOG_INDEXING))):
         y = np.ascontiguousarray(states[row])
         phase = int(phases[row])
-        if phase == hybrid.UNBLOCKING:
+        if phase == hybrid.SPEED_MATCHING and P[hybrid.P_RING_STIFFNESS] > 0.0:  # the compliant ring contact acts
+            context[hybrid.C_RING_CONTACT] = 1.0 if y[hybrid.V] != 0.0 else 0.0  # while the sleeve moves (rigid III: v = 0)
+        elif phase == hybrid.UNBLOCKING:
             context[hybrid.C_DIRECTION] = C[hybrid.C_CONE_DIRECTION]
         elif phase == hybrid.DOG_INDEXING and P[hybrid.P_DOG_STIFFNESS] > 0.0:  # compliant: the flank under the tip
             context[hybrid.C_DIRECTION] = 1.0 if hybrid._alignment(y, P, C) < 0.5 else -1.0
@@ -144,9 +146,12 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
     for phase in (hybrid.SPEED_MATCHING, hybrid.UNBLOCKING, hybrid.DOG_INDEXING):
         rows = phases == phase
         if phase == hybrid.SPEED_MATCHING:
-            cone[rows] = P[hybrid.P_CONE] * C[hybrid.C_CONE_DIRECTION] * fraction[rows]  # direction fixed at the entry
+            pressing = fraction[rows]  # the cone's axial force over the settled one
+            if P[hybrid.P_RING_STIFFNESS] > 0.0:  # a compliant ring contact presses it while the sleeve moves
+                pressing = np.where(states[rows, hybrid.V] != 0.0, contact_force[rows] / P[hybrid.P_FORCE], pressing)
+            cone[rows] = P[hybrid.P_CONE] * C[hybrid.C_CONE_DIRECTION] * pressing  # direction fixed at the entry
             if P[hybrid.P_MU_FIRST] != 0.0:  # a friction law: the mu of each row's slip and force
-                cone[rows] *= [hybrid.friction_ratio(w - sleeve, f, P) for w, f in zip(omega[rows], fraction[rows])]
+                cone[rows] *= [hybrid.friction_ratio(w - sleeve, abs(f), P) for w, f in zip(omega[rows], pressing)]
             index[rows] = P[hybrid.P_INDEX] * fraction[rows]
         elif phase == hybrid.UNBLOCKING:
             index[rows] = P[hybrid.P_INDEX] * fraction[rows]

@@ -19,15 +19,14 @@ from dctsync.engine.model import (
     C_END_TIME,
     C_REASON,
     C_RESOLVING,
+    C_STEP_CAP,
     C_THETA_ENTRY,
     DID_NOT_FINISH,
-    DOG_INDEXING,
     NEUTRAL,
     N_CONTEXT,
     N_GUARDS,
     N_STATE,
     OMEGA,
-    P_DOG_MAX_STEP,
     P_SLEEVE_SPEED,
     P_START_TIME,
     SPEED_MATCHING,
@@ -219,8 +218,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
         growth = MAX_GROWTH
         if phase == NEUTRAL:  # the wait before the shift ends at a known time: stepped to it, not located
             h = min(h, -t)
-        elif phase == DOG_INDEXING and C[C_RESOLVING] != 0.0:  # a compliant contact's impact: steps resolve its force
-            h = min(h, P[P_DOG_MAX_STEP])
+        elif C[C_RESOLVING] != 0.0:  # a compliant contact's impact (dog or ring): steps resolve its force
+            h = min(h, C[C_STEP_CAP])
         while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
             drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,
                              y_new, error)

@@ -150,7 +150,12 @@ P_MU_FIRST = P_FLOW_RATES + MAX_FLOW_POINTS
 P_DOG_STIFFNESS = P_MU_FIRST + law.N_SLOTS
 P_DOG_DAMPING = P_DOG_STIFFNESS + 1
 P_DOG_MAX_STEP = P_DOG_STIFFNESS + 2
-N_PARAMS = P_DOG_STIFFNESS + 3
+# The compliant ring-chamfer contact (docs/engine.md, "Compliant ring-chamfer contact"), the same three: the sleeve's
+# arrival on the blocked ring's chamfers at III's entry (0: the rigid, plastic stop).
+P_RING_STIFFNESS = P_DOG_STIFFNESS + 3
+P_RING_DAMPING = P_DOG_STIFFNESS + 4
+P_RING_MAX_STEP = P_DOG_STIFFNESS + 5
+N_PARAMS = P_DOG_STIFFNESS + 6
 #: Codes of the force laws in P[P_PROFILE] (the order of dctsync.sections.FORCE_PROFILES).
 CONSTANT_FORCE, RAMP_FORCE, FIRST_ORDER_FORCE, TABLE_FORCE = 0, 1, 2, 3
 
@@ -190,7 +195,15 @@ C_COMPRESSING = 43
 C_IN_BOUNCE = 44
 C_RESOLVING = 45
 C_SETTLE_TIME = 46
-N_CONTEXT = 47
+# The largest step while a compliant contact's impact is resolved [s] (the dog's or the ring's P_*_MAX_STEP); 1 while
+# the compliant ring contact acts in III (until it has settled or the speeds match); its largest axial force [N],
+# the sleeve's bounces off the ring's chamfers and its landings on them.
+C_STEP_CAP = 47
+C_RING_CONTACT = 48
+C_RING_PEAK_FORCE = 49
+C_RING_BOUNCES = 50
+C_RING_LANDINGS = 51
+N_CONTEXT = 52
 
 MAX_APEX_CROSSINGS = 3
 #: At the time limit in speed matching, a net torque toward synchronism below this fraction of the
@@ -404,7 +417,16 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[X] = y[V]
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
         return 0.0
-    cone, _ = cone_and_index(phase, P, C, fraction, slip)
+    # A compliant ring contact in III: the (massless) ring passes the contact's axial force to the cone, not the
+    # actuator's, signed as the sleeve feels it: the linear law's pull (N < 0) is its artefact, kept so that the cone
+    # takes exactly the sleeve's impulse (the rigid stop's limit); mu is taken at the force's magnitude.
+    ring = phase == SPEED_MATCHING and C[C_RING_CONTACT] != 0.0
+    ring_force = ring_contact_force(y, P) if ring else 0.0
+    cone_fraction = ring_force / P[P_FORCE] if ring else fraction
+    if ring:
+        cone = cone_torque_at(C[C_CONE_DIRECTION] * P[P_CONE] * cone_fraction, slip, abs(cone_fraction), P)
+    else:
+        cone, _ = cone_and_index(phase, P, C, fraction, slip)
     # A compliant contact: the spring-damper's axial force on the sleeve and its torque on the gear. The target mesh
     # is loaded by the dog torque of the rigid contact as before (cone_and_index): its load-dependent loss takes no
     # share of the impact's force peak, which the rigid model's impulse does not pass either (its limit).
@@ -423,8 +445,11 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[V] = (force - P[P_DAMPING] * y[V]) / P[P_MASS]
         out[OMEGA] = drag / P[P_INERTIA]
     elif phase == SPEED_MATCHING:
+        if ring:  # the sleeve moves against the contact's spring-damper
+            out[X] = y[V]
+            out[V] = (force - P[P_DAMPING] * y[V] - ring_force) / P[P_MASS]
         out[OMEGA] = (cone + drag) / P[P_INERTIA]
-        out[WORK] = P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip)
+        out[WORK] = P[P_CONE] * cone_fraction * friction_ratio(slip, abs(cone_fraction), P) * abs(slip)
         out[DRAG_INT] = drag
         out[SLIP_DRAG_INT] = slip * drag
     elif compliant:  # two degrees of freedom, coupled by the contact force only
@@ -465,6 +490,8 @@ def guards(phase, t, y, P, C, out):
         out[2] = y[X] - P[P_X_CHAMFER]
     elif phase == SPEED_MATCHING:
         out[1] = C[C_CONE_DIRECTION] * slip
+        if C[C_RING_CONTACT] != 0.0:  # compliant ring contact: the largest compression, then the separation or settling
+            out[3] = _contact_guard(-y[V], P[P_X_CHAMFER] - y[X], t, C)
     elif phase == UNBLOCKING:
         out[1] = C[C_DIRECTION] * turned - P[P_PLAY]
         out[2] = -C[C_DIRECTION] * slip
@@ -478,16 +505,23 @@ def guards(phase, t, y, P, C, out):
         out[1] = q - C[C_Q_TARGET]
         out[2] = C[C_Q_MIN] - q
         if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the largest compression, then the separation (or the settling)
-            if C[C_COMPRESSING] != 0.0:
-                out[3] = -_penetration_rate(y, P, C)
-            elif C[C_RESOLVING] != 0.0:
-                out[3] = max(-_penetration(y, P, C), t - C[C_SETTLE_TIME])
-            else:
-                out[3] = -_penetration(y, P, C)
+            out[3] = _contact_guard(-_penetration_rate(y, P, C), -_penetration(y, P, C), t, C)
     elif phase == ENGAGEMENT:
         out[1] = y[X] - C[C_X_END]
     for i in range(N_GUARDS):
         out[i] -= C[C_GUARD_OFFSET + i]
+
+
+@numba.njit(cache=True, inline="always")
+def _contact_guard(minus_rate, minus_penetration, t, C):
+    """Guard 3 of a compliant contact (dog or ring): the largest compression (the penetration's rate falls to zero)
+    while it compresses; then the separation (the penetration returns to zero) or, while its impact is being
+    resolved, the settling at ``C[C_SETTLE_TIME]``, whichever comes first."""
+    if C[C_COMPRESSING] != 0.0:
+        return minus_rate
+    if C[C_RESOLVING] != 0.0:
+        return max(minus_penetration, t - C[C_SETTLE_TIME])
+    return minus_penetration
 
 
 @numba.njit(cache=True)
@@ -531,6 +565,17 @@ def dog_contact_force(y, P, C):
     linear model's does (Goldsmith; Gilardi & Sharf, Mech. Mach. Theory 37, 2002).
     """
     return P[P_DOG_STIFFNESS] * _penetration(y, P, C) + P[P_DOG_DAMPING] * _penetration_rate(y, P, C)
+
+
+@numba.njit(cache=True)
+def ring_contact_force(y, P):
+    """Axial force of a compliant ring-chamfer contact on the sleeve [N], positive against its travel.
+
+    The linear spring-damper of the dog contact (:func:`dog_contact_force`) on the sleeve's axial penetration into
+    the blocked ring's chamfers, ``δ = x - x_chamfer`` (the ring does not turn in III: the rate is the sleeve's
+    ``v``): ``k δ + c v`` (``P[P_RING_STIFFNESS]``, ``P[P_RING_DAMPING]``, :func:`dctsync.synchroniser.ring_contact_slots`).
+    """
+    return P[P_RING_STIFFNESS] * (y[X] - P[P_X_CHAMFER]) + P[P_RING_DAMPING] * y[V]
 
 
 # _finish and _enter are inlined: called with constants (a Literal[int] each to numba), each call site
@@ -589,6 +634,7 @@ def _land_on_dog_teeth(t, y, P, C):
     if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the tooth touches down; the contact force takes it from here
         C[C_COMPRESSING] = 1.0
         C[C_RESOLVING] = 1.0
+        C[C_STEP_CAP] = P[P_DOG_MAX_STEP]
         C[C_KICK_START_SPEED] = y[OMEGA]
         C[C_DOG_IMPULSE] -= _axial_momentum_balance(t, y, P)
         return _enter(DOG_INDEXING, t, y, C)
@@ -624,21 +670,17 @@ SETTLED_FRACTION = 1e-3
 
 
 @numba.njit(cache=True)
-def _settle_time(t, P):
-    """When a compliant dog contact at its largest compression at ``t`` has settled [s] (inf without damping).
+def _settle_time(t, damping, inverse_mass):
+    """When a compliant contact at its largest compression at ``t`` has settled [s] (inf without damping).
 
     Released from rest at the deviation D0 from the quasi-static penetration, the linear spring-damper's deviation is
-    ``D0 exp(-σt) (cos ω_d t + σ/ω_d sin ω_d t)``, ``σ = c / (2 m_eff)`` (``1/m_eff = 1/m + λ κ / I``), whose
-    magnitude is at most ``D0 (1 + σt) exp(-σt)`` (|sin x| <= x): below :data:`SETTLED_FRACTION` of D0 after
-    :data:`SETTLE_DECAY_TIMES` ``/ σ``.
+    ``D0 exp(-σt) (cos ω_d t + σ/ω_d sin ω_d t)``, ``σ = c / (2 m_eff)`` (``damping`` c [N s/m], ``inverse_mass``
+    1/m_eff [1/kg]: the dog contact's ``1/m + λ κ / I``, the ring's ``1/m``), whose magnitude is at most
+    ``D0 (1 + σt) exp(-σt)`` (|sin x| <= x): below :data:`SETTLED_FRACTION` of D0 after :data:`SETTLE_DECAY_TIMES` ``/ σ``.
     """
-    damping = P[P_DOG_DAMPING]
     if damping <= 0.0:
         return np.inf
-    lever = P[P_R_DOG] / P[P_TAN_DOG]
-    ratio = P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG]
-    decay = 0.5 * damping * (1.0 / P[P_MASS] + lever * ratio / P[P_INERTIA])
-    return t + SETTLE_DECAY_TIMES / decay
+    return t + SETTLE_DECAY_TIMES / (0.5 * damping * inverse_mass)
 
 
 @numba.njit(cache=True)
@@ -665,7 +707,9 @@ def _compliant_contact_event(guard, t, y, P, C):
         _record_kick(y[OMEGA] - C[C_KICK_START_SPEED], C)
         if guard == 3:
             C[C_COMPRESSING] = 0.0
-            C[C_SETTLE_TIME] = _settle_time(t, P)
+            lever = P[P_R_DOG] / P[P_TAN_DOG]
+            ratio = P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG]
+            C[C_SETTLE_TIME] = _settle_time(t, P[P_DOG_DAMPING], 1.0 / P[P_MASS] + lever * ratio / P[P_INERTIA])
             return _go_on_in_contact(t, y, P, C)
     C[C_COMPRESSING] = 0.0
     if guard == 3 and C[C_RESOLVING] != 0.0 and t - C[C_SETTLE_TIME] >= -_penetration(y, P, C):
@@ -677,6 +721,49 @@ def _compliant_contact_event(guard, t, y, P, C):
         C[C_IN_BOUNCE] = 1.0
         return _enter(TO_DOG, t, y, C)
     return -1
+
+
+@numba.njit(cache=True)
+def _ring_touch_down(P, C):
+    """The sleeve touches the blocked ring's chamfers with a compliant contact: it compresses, its impact resolved."""
+    C[C_RING_CONTACT] = 1.0
+    C[C_COMPRESSING] = 1.0
+    C[C_RESOLVING] = 1.0
+    C[C_STEP_CAP] = P[P_RING_MAX_STEP]
+    C[C_RING_LANDINGS] += 1.0
+
+
+@numba.njit(cache=True)
+def _end_ring_contact(y, P, C):
+    """The rigid III takes over from the compliant ring contact: the sleeve held still where it is, its remaining
+    kinetic energy removed (the ring impact energy) and the contact's flags cleared."""
+    C[C_RING_IMPACT_ENERGY] = 0.5 * P[P_MASS] * y[V] * y[V]
+    y[V] = 0.0
+    C[C_RING_CONTACT] = 0.0
+    C[C_COMPRESSING] = 0.0
+    C[C_RESOLVING] = 0.0
+
+
+@numba.njit(cache=True)
+def _ring_contact_event(t, y, P, C):
+    """Guard 3 of the compliant ring contact fired in III; the next phase.
+
+    The largest compression (the contact goes on and settles at :func:`_settle_time`); the settling (the rigid III,
+    its quadrature where it applies, takes over: :func:`_end_ring_contact`); or the separation: the sleeve bounces
+    off the ring's chamfers and flies (phase II, the ring blocked) until it lands on them again.
+    """
+    if C[C_COMPRESSING] != 0.0:
+        C[C_COMPRESSING] = 0.0
+        C[C_SETTLE_TIME] = _settle_time(t, P[P_RING_DAMPING], 1.0 / P[P_MASS])
+        return _enter(SPEED_MATCHING, t, y, C)
+    if t - C[C_SETTLE_TIME] >= P[P_X_CHAMFER] - y[X]:  # settled (the guard's time part fired)
+        _end_ring_contact(y, P, C)
+        return _enter(SPEED_MATCHING, t, y, C)
+    C[C_RING_CONTACT] = 0.0
+    C[C_RESOLVING] = 0.0
+    C[C_RING_BOUNCES] += 1.0
+    C[C_RING_BLOCKED] = 1.0
+    return _enter(RING_ROTATION, t, y, C)
 
 
 @numba.njit(cache=True)
@@ -756,6 +843,7 @@ def start(y, P, C, initial_speed, params, n_elements):
     C[C_PEAK_POWER] = np.nan
     C[C_SCAN_PEAK] = np.nan
     C[C_DOG_KICK] = np.nan
+    C[C_RING_PEAK_FORCE] = np.nan
     t0 = min(P[P_START_TIME], 0.0)
     finite = np.isfinite(initial_speed)
     for i in range(N_PARAMS):
@@ -831,7 +919,7 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
     fraction = force_fraction(t, P)
     film = clutch_film(y, C)
     dynamic = C[C_FILM_ROW] >= 0.0
-    if phase == SPEED_MATCHING and not dynamic:  # (with the film in time the steps' largest, from observe)
+    if phase == SPEED_MATCHING and not dynamic and guard != 3:  # (with the film in time the steps' largest, from observe)
         cone = C[C_CONE_DIRECTION] * P[P_CONE] * fraction
         if y[OMEGA] == P[P_SLEEVE_SPEED] and cone == C[C_SCAN_CONE] and not np.isnan(C[C_SCAN_PEAK]):
             C[C_PEAK_DRAG] = C[C_SCAN_PEAK]  # the same samples at the same cone torque: the entry's scan has them
@@ -859,10 +947,17 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
             # sleeve travels on (the lightly loaded cone's torque is neglected, as the ring's).
             C[C_RING_BLOCKED] = 1.0
             return RING_ROTATION
+        compliant = P[P_RING_STIFFNESS] > 0.0
+        if compliant and C[C_RING_LANDINGS] > 0.0:  # landing again after a bounce: the contact takes it again
+            _ring_touch_down(P, C)
+            return _enter(SPEED_MATCHING, t, y, C)
         if P[P_INDEX] > P[P_CONE] * friction_ratio(slip, fraction, P):  # eq 16 at the mu of the moment; the force
             return _finish(C, t, NO_BLOCKING, 5)  # cancels but for the contact pressure's share in mu
-        C[C_RING_IMPACT_ENERGY] = 0.5 * P[P_MASS] * y[V] * y[V]
-        y[V] = 0.0
+        if compliant:  # the sleeve touches the ring's chamfers: the contact's force takes it from here
+            _ring_touch_down(P, C)
+        else:
+            C[C_RING_IMPACT_ENERGY] = 0.5 * P[P_MASS] * y[V] * y[V]
+            y[V] = 0.0
         drag = drag_torque_call(y[OMEGA], 0.0, False, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
         if slip > 0.0 or (slip == 0.0 and drag > 0.0):
             direction = -1.0
@@ -904,7 +999,11 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         C[C_SCAN_PEAK] = peak
         C[C_SCAN_CONE] = cone
         return _enter(SPEED_MATCHING, t, y, C)
+    if phase == SPEED_MATCHING and guard == 3:
+        return _ring_contact_event(t, y, P, C)
     if phase == SPEED_MATCHING:
+        if C[C_RING_CONTACT] != 0.0:  # synchronism before the ring contact settled: the rigid IV takes over here
+            _end_ring_contact(y, P, C)
         direction = C[C_CONE_DIRECTION]
         y[OMEGA] = P[P_SLEEVE_SPEED]  # the guard located slip = 0
         index = P[P_INDEX] * fraction  # the static cone and index torques at the force of this instant
@@ -1042,8 +1141,14 @@ def observe(phase, t, y, dy, drag, P, C):
         C[C_MAX_SLIP_AFTER] = max(C[C_MAX_SLIP_AFTER], abs(y[OMEGA] - P[P_SLEEVE_SPEED]))
     if phase == SPEED_MATCHING:
         fraction = force_fraction(t, P)
+        pressing = fraction
+        if C[C_RING_CONTACT] != 0.0:  # the compliant ring contact presses the cone
+            force = ring_contact_force(y, P)
+            if not force <= C[C_RING_PEAK_FORCE]:  # NaN before the first
+                C[C_RING_PEAK_FORCE] = force
+            pressing = abs(force) / P[P_FORCE]
         slip = y[OMEGA] - P[P_SLEEVE_SPEED]
-        C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * fraction * friction_ratio(slip, fraction, P) * abs(slip))
+        C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * pressing * friction_ratio(slip, pressing, P) * abs(slip))
         if C[C_FILM_ROW] >= 0.0:  # the drag is not a function of the speed alone: the steps' largest
             C[C_PEAK_DRAG] = max(C[C_PEAK_DRAG], abs(drag))
     elif phase == DOG_INDEXING:

@@ -35,6 +35,7 @@ from dctsync.engine.model import (
     C_CONE_DIRECTION,
     C_FILM_ROW,
     C_GUARD_OFFSET,
+    C_RING_CONTACT,
     CONSTANT_FORCE,
     DRAG_INT,
     N_GUARDS,
@@ -346,8 +347,9 @@ def speed_matching(t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scra
     """
     omega_start = y[OMEGA]
     omega_end = P[P_SLEEVE_SPEED]
-    if omega_start == omega_end or not constant_force_from(t, P) or C[C_FILM_ROW] >= 0.0:
-        return SPEED_MATCHING, t, n_records  # (a clutch film in time: the drag is not a function of ω alone)
+    if omega_start == omega_end or not constant_force_from(t, P) or C[C_FILM_ROW] >= 0.0 or C[C_RING_CONTACT] != 0.0:
+        return SPEED_MATCHING, t, n_records  # (a clutch film in time: the drag is not a function of ω alone; a
+        # compliant ring contact: the sleeve moves, until it has settled)
     for i in range(N_GUARDS):  # a guard armed at the entry: left to the ODE
         if C[C_GUARD_OFFSET + i] != 0.0:
             return SPEED_MATCHING, t, n_records

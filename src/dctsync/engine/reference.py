@@ -14,6 +14,7 @@ from dctsync.engine.model import (
     C_END_TIME,
     C_REASON,
     C_RESOLVING,
+    C_STEP_CAP,
     DID_NOT_FINISH,
     DOG_INDEXING,
     NEUTRAL,
@@ -79,8 +80,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records=None
     time_limit = float(P[P_TIME_LIMIT])
     for _ in range(MAX_PHASES):
         waiting = phase == NEUTRAL  # the wait before the shift ends at a known time, t = 0: integrated to it
-        # a compliant dog contact's impact, until it has settled: the steps resolve its force (as the compiled engine's)
-        max_step = float(P[P_DOG_MAX_STEP]) if phase == DOG_INDEXING and C[C_RESOLVING] != 0.0 else np.inf
+        # a compliant contact's impact (dog or ring), until it has settled: the steps resolve its force (as the compiled engine's)
+        max_step = float(C[C_STEP_CAP]) if C[C_RESOLVING] != 0.0 else np.inf
         # the settled contact starts from that step (scipy's first guess overshoots the stiff contact: a non-finite drag)
         settled = phase == DOG_INDEXING and P[P_DOG_MAX_STEP] > 0.0 and C[C_RESOLVING] == 0.0
         first_step = float(P[P_DOG_MAX_STEP]) if settled else None

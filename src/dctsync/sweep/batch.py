@@ -274,7 +274,7 @@ def group_tables(transmission: Transmission, model: ShiftDragModel, temperature_
 FAST_SYNCHRONISER_FIELDS = frozenset({
     "cone_friction", "cone_static_friction", "chamfer_friction", "dog_chamfer_friction", "dog_window_fraction",
     "clash_slip_rpm", "engagement_travel_mm", "dog_chamfer_angle_deg", "dog_teeth", "cone_angle_deg",
-    "dog_pitch_diameter_mm", "dog_contact_height_mm", "dog_contact_restitution",
+    "dog_pitch_diameter_mm", "dog_contact_height_mm", "dog_contact_restitution", "ring_contact_restitution",
 })
 #: Actuator fields, likewise.
 FAST_ACTUATOR_FIELDS = frozenset({"sleeve_mass_kg", "sleeve_damping_n_s_m", "sleeve_force_n", "dead_time_s", "rise_time_s",
@@ -379,6 +379,15 @@ def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, slee
             P[i, hybrid.P_DOG_STIFFNESS], P[i, hybrid.P_DOG_DAMPING], P[i, hybrid.P_DOG_MAX_STEP] = _dog_contact_kernel(
                 float(normal[i]), float(dog_angle[i]), float(dog_friction[i]), float(dog_radius[i]), float(mass[i]),
                 float(P[i, hybrid.P_INERTIA]), float(restitution[i]))
+    if gear.synchroniser.ring_contact == "compliant":  # its slots per sample (synchroniser.ring_contact_slots)
+        given = gear.synchroniser.ring_contact_stiffness_n_um
+        normal = (TOOTH_PAIR_STIFFNESS_N_M2 * (sync("dog_contact_height_mm") / 1000.0) * sync("dog_teeth")
+                  if given is None else np.full(n, given * 1.0e6))
+        mass, restitution = value("actuator", "sleeve_mass_kg"), sync("ring_contact_restitution")
+        for i in range(n):
+            P[i, hybrid.P_RING_STIFFNESS], P[i, hybrid.P_RING_DAMPING], P[i, hybrid.P_RING_MAX_STEP] = _dog_contact_kernel(
+                float(normal[i]), float(ring_angle[i]), float(chamfer_friction[i]), float(chamfer_radius[i]),
+                float(mass[i]), math.inf, float(restitution[i]))
     # the cone friction law's slots that depend on the sample (cone_friction.friction_slots, same order of operations)
     mu = hybrid.P_MU_FIRST
     area_mm2 = n_cones * math.pi * sync("mean_cone_diameter_mm") * 2.0 * sync("cone_half_generatrix_mm")
