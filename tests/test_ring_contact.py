@@ -168,8 +168,10 @@ def test_the_default_ring_contact_is_rigid_and_sets_no_contact_slots(reference):
     P = shift_parameters(reference, 3, SLEEVE)
     assert reference.gear(3).synchroniser.ring_contact == "rigid"
     assert P[hybrid.P_RING_STIFFNESS] == P[hybrid.P_RING_DAMPING] == P[hybrid.P_RING_MAX_STEP] == 0.0
-    result = simulate_shift(reference, "4-3", 40.0, record=False)
-    assert np.isnan(result.metrics["ring_peak_contact_force_n"]) and result.metrics["ring_bounce_count"] == 0.0
+    metrics = simulate_shift(reference, "4-3", 40.0, record=False).metrics
+    # the rigid stop's force is an impulse: the ring carries the actuator's force through III, the ratio 1
+    assert metrics["ring_peak_contact_force_n"] == metrics["sleeve_force_n"] and metrics["first_bump_ratio"] == 1.0
+    assert metrics["ring_bounce_count"] == 0.0
 
 
 def test_the_sweeps_parameter_rows_carry_the_compliant_ring_contact(reference):

@@ -265,10 +265,12 @@ def _metrics_row(P, C, y, i, outcome, area_mm2, engine_speed, paper, target_rati
     reached = C[i, hybrid.C_DOG_CONTACT_SEEN] != 0.0  # the tooth tips reached the dog chamfers' apexes
     row[46] = C[i, hybrid.C_DOG_LANDINGS] if reached else nan
     row[47] = C[i, hybrid.C_DOG_BOUNCES] if reached else nan
-    # The compliant ring contact's first bump (NaN with the rigid stop, an impulse) and its bounces (NaN before III).
-    row[48] = C[i, hybrid.C_RING_PEAK_FORCE]
+    # The ring chamfers' largest force in III (the compliant contact's first bump; with the rigid stop, an impulse, the
+    # actuator's force it carries) over the sleeve force, and the sleeve's bounces off them (NaN before III).
+    blocked = C[i, hybrid.C_ENTRY_TIME + hybrid.SPEED_MATCHING] >= 0.0
+    row[48] = C[i, hybrid.C_RING_PEAK_FORCE] if blocked else nan
     row[49] = row[48] / P[i, hybrid.P_FORCE]
-    row[50] = C[i, hybrid.C_RING_BOUNCES] if C[i, hybrid.C_ENTRY_TIME + hybrid.SPEED_MATCHING] >= 0.0 else nan
+    row[50] = C[i, hybrid.C_RING_BOUNCES] if blocked else nan
 
 
 #: The values :func:`_engagement_row` returns, in order (its last value is the binding limit's code).

@@ -197,7 +197,7 @@ C_RESOLVING = 45
 C_SETTLE_TIME = 46
 # The largest step while a compliant contact's impact is resolved [s] (the dog's or the ring's P_*_MAX_STEP); 1 while
 # the compliant ring contact acts in III (until it has settled or the speeds match); its largest axial force [N],
-# the sleeve's bounces off the ring's chamfers and its landings on them.
+# the sleeve's bounces off the ring's chamfers and its landings on them. (The rigid III's force is the actuator's.)
 C_STEP_CAP = 47
 C_RING_CONTACT = 48
 C_RING_PEAK_FORCE = 49
@@ -1136,7 +1136,8 @@ def _peak_drag(omega_start, omega_end, cone, fraction, P, kind, dk, dc, params, 
 @numba.njit(cache=True)
 def observe(phase, t, y, dy, drag, P, C):
     """Per-step bookkeeping (``dy`` the state's rate at ``(t, y)``): the largest slip after unblocking,
-    the largest cone friction power in III and the largest dog-chamfer contact force in VI."""
+    the largest cone friction power and ring-chamfer contact force in III and the largest dog-chamfer contact force
+    in VI."""
     if phase == TO_DOG or phase == DOG_INDEXING:
         C[C_MAX_SLIP_AFTER] = max(C[C_MAX_SLIP_AFTER], abs(y[OMEGA] - P[P_SLEEVE_SPEED]))
     if phase == SPEED_MATCHING:
@@ -1144,9 +1145,11 @@ def observe(phase, t, y, dy, drag, P, C):
         pressing = fraction
         if C[C_RING_CONTACT] != 0.0:  # the compliant ring contact presses the cone
             force = ring_contact_force(y, P)
-            if not force <= C[C_RING_PEAK_FORCE]:  # NaN before the first
-                C[C_RING_PEAK_FORCE] = force
             pressing = abs(force) / P[P_FORCE]
+        else:  # the rigid III: the sleeve stands on the ring, which carries the actuator's force
+            force = P[P_FORCE] * fraction
+        if not force <= C[C_RING_PEAK_FORCE]:  # NaN before the first
+            C[C_RING_PEAK_FORCE] = force
         slip = y[OMEGA] - P[P_SLEEVE_SPEED]
         C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * pressing * friction_ratio(slip, pressing, P) * abs(slip))
         if C[C_FILM_ROW] >= 0.0:  # the drag is not a function of the speed alone: the steps' largest
