@@ -34,7 +34,10 @@ III. Speed matching. Entry: the ring blocks and stops the sleeve (plastic contac
    time limit decides then). The cone slips with T_C in the direction fixed at entry (toward
    synchronism; on exact synchronism, the way the drag will pull). Exit: slip reaches zero. There the
    cone sticks and the ring and gear turn together under T_I plus the drag (eq 17): unblocking
-   when ``T_I + T_D > 0`` (drag signed toward unblocking), else ``block_out``.
+   when ``T_I + T_D > 0`` (drag signed toward unblocking), else ``block_out``. With a compliant ring contact the
+   sleeve arrives without a velocity jump: a spring-damper on the chamfers presses the cone with its force
+   (:func:`ring_contact_force`) until it has settled, then the rigid III above takes over (guard 3: the largest
+   compression, the settling, or the separation -> II again, the ring blocked, a bounce).
 IV. Ring unblocking. The sleeve slides over the ring chamfers: its travel and the gear's rotation
    relative to it are one degree of freedom (``x = x_cone + r q / tan zeta``). Exit: the ring is
    back at neutral (q = play) -> V; or the relative motion reverses (the drag has grown above the
