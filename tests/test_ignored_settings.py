@@ -13,17 +13,21 @@ from _cli import run_cli
 SYNC = "gears.2.synchroniser"  # gear 3
 
 
-@pytest.mark.parametrize("field, value", [("dog_contact_stiffness_n_um", 50.0), ("dog_contact_height_mm", 3.0),
-                                          ("dog_contact_restitution", 0.2)])
-def test_a_compliant_contact_field_on_a_rigid_contact_warns_naming_it(reference, field, value):
+@pytest.mark.parametrize("field, value, contacts", [
+    ("dog_contact_stiffness_n_um", 50.0, ("dog_contact",)), ("dog_contact_restitution", 0.2, ("dog_contact",)),
+    ("ring_contact_stiffness_n_um", 50.0, ("ring_contact",)), ("ring_contact_restitution", 0.2, ("ring_contact",)),
+    ("dog_contact_height_mm", 3.0, ("dog_contact", "ring_contact"))])
+def test_a_compliant_contact_field_on_a_rigid_contact_warns_naming_it(reference, field, value, contacts):
     with pytest.warns(IgnoredSettingWarning) as caught:
         reference.with_values({f"{SYNC}.{field}": value})
+    which = " and ".join(contacts) + (" are" if len(contacts) > 1 else " is")
     assert [str(w.message) for w in caught] == [
-        f'gears[gear 3].synchroniser.{field} = {value:g}: has no effect while dog_contact is "rigid" (set dog_contact = '
-        '"compliant" to use it, or leave it out)']
+        f'gears[gear 3].synchroniser.{field} = {value:g}: has no effect while {which} "rigid" (set '
+        f'{" or ".join(contacts)} = "compliant" to use it, or leave it out)']
     with warnings.catch_warnings():
         warnings.simplefilter("error", IgnoredSettingWarning)
-        reference.with_values({f"{SYNC}.{field}": value, f"{SYNC}.dog_contact": "compliant"})  # used: no warning
+        for contact in contacts:  # used by any one compliant contact that reads it: no warning
+            reference.with_values({f"{SYNC}.{field}": value, f"{SYNC}.{contact}": "compliant"})
         reference.with_values({f"{SYNC}.{field}": type(reference.gear(3).synchroniser).model_fields[field].default})
 
 

@@ -150,21 +150,24 @@ class Transmission(_Section):
         return transmission
 
     def ignored_settings(self) -> list[tuple[str, str]]:
-        """``(path, message)`` of each field set to a value that has no effect: the compliant dog contact's
-        ``dog_contact_stiffness_n_um``, ``dog_contact_height_mm`` and ``dog_contact_restitution`` away from their
-        defaults while the synchroniser's ``dog_contact`` is ``"rigid"``. Paths name gears by number."""
+        """``(path, message)`` of each field set to a value that has no effect: a compliant contact's fields away
+        from their defaults while that contact is ``"rigid"`` (``dog_contact_stiffness_n_um`` and
+        ``dog_contact_restitution`` under a rigid ``dog_contact``, ``ring_contact_stiffness_n_um`` and
+        ``ring_contact_restitution`` under a rigid ``ring_contact``, ``dog_contact_height_mm``, which both contacts'
+        default stiffness reads, while both are rigid). Paths name gears by number."""
         found = []
         fields = Synchroniser.model_fields
         for gear in self.gears:
             sync = gear.synchroniser
-            if sync.dog_contact != "rigid":
-                continue
-            for name in _COMPLIANT_DOG_FIELDS:
+            for name, contacts in _COMPLIANT_CONTACT_FIELDS.items():
+                if any(getattr(sync, contact) != "rigid" for contact in contacts):
+                    continue
                 value = getattr(sync, name)
                 if value != fields[name].default:
+                    which = " and ".join(contacts) + (" are" if len(contacts) > 1 else " is")
                     found.append((f"gears[gear {gear.number}].synchroniser.{name}",
-                                  f"= {echo(value)}: has no effect while dog_contact is \"rigid\" (set dog_contact = "
-                                  "\"compliant\" to use it, or leave it out)"))
+                                  f"= {echo(value)}: has no effect while {which} \"rigid\" (set "
+                                  f"{' or '.join(contacts)} = \"compliant\" to use it, or leave it out)"))
         return found
 
     @classmethod
@@ -434,8 +437,11 @@ class Transmission(_Section):
         return problems
 
 
-#: The fields only the compliant dog contact reads (docs/engine.md, "Compliant dog-tooth contact").
-_COMPLIANT_DOG_FIELDS = ("dog_contact_stiffness_n_um", "dog_contact_height_mm", "dog_contact_restitution")
+#: The fields only a compliant contact reads, and the contacts that read them (docs/engine.md, "Compliant
+#: dog-tooth contact", "Compliant ring-chamfer contact"): the height sets both contacts' default stiffness.
+_COMPLIANT_CONTACT_FIELDS = {"dog_contact_stiffness_n_um": ("dog_contact",), "dog_contact_restitution": ("dog_contact",),
+                             "dog_contact_height_mm": ("dog_contact", "ring_contact"),
+                             "ring_contact_stiffness_n_um": ("ring_contact",), "ring_contact_restitution": ("ring_contact",)}
 
 
 def _by_gear_number(problems, data) -> list[tuple[str, str]]:
