@@ -39,6 +39,7 @@ from dctsync.engine.model import (
 )
 from dctsync.engine._trace import record_row
 from dctsync.engine.quadrature import speed_matching
+from dctsync.reflection import KINKS_PER_TERM, closed_form_kinks
 
 # The model's own rhs, guards and observe, inlined into the step loop by numba (the same Python
 # functions, one copy of the model): a call of a compiled function counts a reference of every
@@ -54,6 +55,10 @@ EVENT_TIME_TOLERANCE = 1e-12  # [s]
 MAX_STEPS = 200_000
 #: Largest growth of the step after an accepted one (Hairer, Nørsett & Wanner, Solving ODEs I, §II.4).
 MAX_GROWTH = 5.0
+#: A step retried after a rejected one that crossed a drag kink ends this fraction of the rejected step past the
+#: kink (the crossing is estimated on the rejected step's continuous extension, whose error in the time of the
+#: crossing is far below this): the part past the kink is then too short to carry an error.
+KINK_MARGIN = 1e-4
 
 # Dormand–Prince 5(4) tableau.
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -172,6 +177,55 @@ def _locate(phase, t, y, k, h, guard, g_start, g_end, P, C, work, g_work):
 
 
 @numba.njit(cache=True)
+def _past_kink(y, k, h, y_new, kinks, n_kinks):
+    """Length of a step from ``y`` that ends just past the first drag kink the rejected step ``h`` crossed, or ``h``.
+
+    The drag's slope jumps at its kinks (``kinks``: the target speeds of the table's closed-form kinks), and a step
+    across one carries an error that shrinking the step by the controller's ``norm^-1/5`` barely reduces (the
+    error is not of the 5th order there): four to six rejections a kink. A step that ends on the kink, then one
+    from it, are smooth. The crossing is located by Illinois on the gear speed of the rejected step's continuous
+    extension (no drag evaluation).
+    """
+    start = y[OMEGA]
+    end = y_new[OMEGA]
+    low = min(start, end)
+    high = max(start, end)
+    kink = start
+    distance = np.inf
+    for i in range(n_kinks):
+        if low < kinks[i] < high and abs(kinks[i] - start) < distance:
+            kink = kinks[i]
+            distance = abs(kinks[i] - start)
+    if distance == np.inf:
+        return h
+    lo, hi = 0.0, 1.0
+    f_lo, f_hi = start - kink, end - kink
+    side = 0
+    for _ in range(50):
+        if (hi - lo) < 1e-3 * KINK_MARGIN:
+            break
+        mid = hi - f_hi * (hi - lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
+        if not (lo < mid < hi):
+            mid = 0.5 * (lo + hi)
+        t2 = mid * mid
+        acc = 0.0
+        for s in range(7):
+            acc += k[s, OMEGA] * (_P[s, 0] * mid + _P[s, 1] * t2 + _P[s, 2] * t2 * mid + _P[s, 3] * t2 * t2)
+        f_mid = start + h * acc - kink
+        if (f_mid > 0.0) == (f_hi > 0.0):
+            hi, f_hi = mid, f_mid
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+        else:
+            lo, f_lo = mid, f_mid
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+    return min(hi + KINK_MARGIN, 1.0) * h
+
+
+@numba.njit(cache=True)
 def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     """Run one engagement.
 
@@ -205,6 +259,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     g_old = np.empty(N_GUARDS)
     g_new = np.empty(N_GUARDS)
     g_work = np.empty(N_GUARDS)
+    kinks = np.empty(1 + KINKS_PER_TERM * (params.shape[0] - kind.shape[0]))
+    n_kinks = closed_form_kinks(params, kind.shape[0], -np.inf, np.inf, kinks)
     t = min(P[P_START_TIME], 0.0)
     h = 1e-4
     drag = rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, f)
@@ -231,7 +287,12 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 C[C_END_TIME] = t
                 C[C_REASON] = 10
                 return DID_NOT_FINISH, C, y, times, states, phases, n_records
-            h *= max(0.2, 0.9 * norm ** -0.2)
+            past_kink = _past_kink(y, k, h, y_new, kinks, n_kinks)
+            if past_kink < 0.99 * h:  # it crossed a kink: ended just past it, the step may grow after
+                h = past_kink
+                growth = MAX_GROWTH
+            else:
+                h *= max(0.2, 0.9 * norm ** -0.2)
         _guards(phase, t + h, y_new, P, C, g_new)
         fired = -1
         best = 2.0
