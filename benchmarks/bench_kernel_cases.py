@@ -12,27 +12,14 @@ evaluations of the same runs.
 from __future__ import annotations
 
 import argparse
-import time
 
-from bench_engine import case
+from bench_engine import case, cpu_per_call
 
 from dctsync.engine import compiled
 from dctsync.shift import RTOL, simulate_shift
 
 SHIFTS = ("4-3", "3-4", "2-1")
 TEMPERATURES_C = (0.0, 40.0)
-
-
-def best_cpu(function, repeats: int, rounds: int) -> float:
-    """Best over ``rounds`` of the mean CPU time of ``repeats`` calls [s], after one warm-up call."""
-    function()
-    best = float("inf")
-    for _ in range(rounds):
-        start = time.process_time()
-        for _ in range(repeats):
-            function()
-        best = min(best, (time.process_time() - start) / repeats)
-    return best
 
 
 def main(argv=None):
@@ -44,12 +31,16 @@ def main(argv=None):
     for shift in SHIFTS:
         for temperature_c in TEMPERATURES_C:
             transmission, model, P, initial, atol = case(shift, temperature_c)
-            kernel = best_cpu(lambda: compiled.simulate(initial, P, model.arrays, RTOL["compiled"], atol, False, 1),
-                              args.repeats, args.rounds)
+            def run(initial=initial, P=P, arrays=model.arrays, atol=atol):
+                return compiled.simulate(initial, P, arrays, RTOL["compiled"], atol, False, 1)
+
+            kernel = cpu_per_call(run, args.repeats, args.rounds)
             line = f"  {shift} at {temperature_c:4g} °C: compiled kernel {kernel * 1e6:7.1f} µs per run"
             if shift == "4-3":
-                call = best_cpu(lambda: simulate_shift(transmission, shift, temperature_c, record=False, surrogate=False),
-                                args.repeats, args.rounds)
+                def call_shift(transmission=transmission, shift=shift, temperature_c=temperature_c):
+                    return simulate_shift(transmission, shift, temperature_c, record=False, surrogate=False)
+
+                call = cpu_per_call(call_shift, args.repeats, args.rounds)
                 line += f", simulate_shift(record=False) {call * 1e6:7.1f} µs per call"
             print(line)
 

@@ -15,12 +15,12 @@ import os
 
 os.environ["NUMBA_DISABLE_JIT"] = "1"  # before numba is imported
 
-import argparse  # noqa: E402
-import collections  # noqa: E402
-import sys  # noqa: E402
+import argparse
+import collections
+import sys
 
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
+import numba
+import numpy as np
 
 
 def _plain_njit(*args, **kwargs):
@@ -40,12 +40,12 @@ def _plain_vectorize(*args, **kwargs):
 
 numba.njit, numba.vectorize = _plain_njit, _plain_vectorize  # before the package is imported
 
-from dctsync import drag_table  # noqa: E402
-from dctsync.engine import compiled  # noqa: E402
-from dctsync.engine import model as hybrid  # noqa: E402
-from dctsync.reflection import RPM  # noqa: E402
-from dctsync.shift import RTOL, _drag_model, shift_parameters  # noqa: E402
-from dctsync.transmission import reference_transmission  # noqa: E402
+from bench_engine import case  # (a shift's case as the engine benchmark builds it)
+
+from dctsync import drag_table
+from dctsync.engine import compiled
+from dctsync.engine import model as hybrid
+from dctsync.shift import RTOL
 
 _SITES = {"_stall_speed": "stall scan", "_panel": "quadrature", "transition": "transition", "start": "start",
           "_guard_at_entry": "transition", "_take": "transition"}
@@ -85,12 +85,7 @@ _retake_line = _retake_line_of_simulate()
 
 
 def count(shift, temperature_c, output_speed_rpm):
-    transmission = reference_transmission()
-    engaged, target = transmission.shift_pair(shift)
-    sleeve = output_speed_rpm * RPM
-    model, free_wheel, *_ = _drag_model(transmission, target, engaged, sleeve, temperature_c)
-    P = shift_parameters(transmission, target, sleeve)
-    atol = hybrid.absolute_tolerances(sleeve, 0.5 * P[hybrid.P_INERTIA] * (free_wheel - sleeve) ** 2)
+    _, model, P, free_wheel, atol = case(shift, temperature_c, output_speed_rpm)
     drags = collections.Counter()
     steps = collections.Counter()
     rejected = collections.Counter()
@@ -109,7 +104,7 @@ def count(shift, temperature_c, output_speed_rpm):
 
     drag_table._folded_net_drag, compiled._error_norm = counted_drag, counted_norm
     try:
-        outcome, C, *_ = compiled.simulate(free_wheel, P, model.arrays, RTOL["compiled"], atol, False, 1)
+        outcome, *_ = compiled.simulate(free_wheel, P, model.arrays, RTOL["compiled"], atol, False, 1)
     finally:
         drag_table._folded_net_drag, compiled._error_norm = folded, norm
     return hybrid.OUTCOMES[int(outcome)], drags, steps, rejected

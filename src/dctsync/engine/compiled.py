@@ -177,14 +177,14 @@ def _locate(phase, t, y, k, h, guard, g_start, g_end, P, C, work, g_work):
 
 
 @numba.njit(cache=True)
-def _past_kink(y, k, h, y_new, kinks, n_kinks):
+def _past_kink(y, k, h, y_new, kinks, n_kinks, work):
     """Length of a step from ``y`` that ends just past the first drag kink the rejected step ``h`` crossed, or ``h``.
 
     The drag's slope jumps at its kinks (``kinks``: the target speeds of the table's closed-form kinks), and a step
     across one carries an error that shrinking the step by the controller's ``norm^-1/5`` barely reduces (the
     error is not of the 5th order there): four to six rejections a kink. A step that ends on the kink, then one
     from it, are smooth. The crossing is located by Illinois on the gear speed of the rejected step's continuous
-    extension (no drag evaluation).
+    extension (no drag evaluation; ``work`` holds the extension's state).
     """
     start = y[OMEGA]
     end = y_new[OMEGA]
@@ -207,11 +207,8 @@ def _past_kink(y, k, h, y_new, kinks, n_kinks):
         mid = hi - f_hi * (hi - lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
         if not (lo < mid < hi):
             mid = 0.5 * (lo + hi)
-        t2 = mid * mid
-        acc = 0.0
-        for s in range(7):
-            acc += k[s, OMEGA] * (_P[s, 0] * mid + _P[s, 1] * t2 + _P[s, 2] * t2 * mid + _P[s, 3] * t2 * t2)
-        f_mid = start + h * acc - kink
+        _dense(y, k, h, mid, work)
+        f_mid = work[OMEGA] - kink
         if (f_mid > 0.0) == (f_hi > 0.0):
             hi, f_hi = mid, f_mid
             if side == 1:
@@ -287,7 +284,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 C[C_END_TIME] = t
                 C[C_REASON] = 10
                 return DID_NOT_FINISH, C, y, times, states, phases, n_records
-            past_kink = _past_kink(y, k, h, y_new, kinks, n_kinks)
+            past_kink = _past_kink(y, k, h, y_new, kinks, n_kinks, work)
             if past_kink < 0.99 * h:  # it crossed a kink: ended just past it, the step may grow after
                 h = past_kink
                 growth = MAX_GROWTH
