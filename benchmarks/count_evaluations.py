@@ -3,10 +3,11 @@
 Runs the compiled engine's Python functions (``NUMBA_DISABLE_JIT=1``, set here before numba is imported: the same
 arithmetic, uncompiled) with counters around the folded net drag and the step's error norm, and prints, for each
 shift and temperature, the drag evaluations by phase and by the function that asked for them (the step, the
-step retaken to an event, the stall scan and the panels of phase III's quadrature, the transitions), and the
-steps tried and rejected by phase.
+step retaken to an event, the stall scan at phase III's entry and the panels of its quadrature, the peak drag, the
+transitions; a transition counts in the phase it ends), and the steps tried and rejected by phase.
 
     python benchmarks/count_evaluations.py [--shifts 4-3 3-4 2-1] [--temperatures 0 40] [--output-speed-rpm 1500]
+                                           [--steady-film]
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ def _plain_vectorize(*args, **kwargs):
 
 numba.njit, numba.vectorize = _plain_njit, _plain_vectorize  # before the package is imported
 
+import bench_engine
 from bench_engine import case  # (a shift's case as the engine benchmark builds it)
 
 from dctsync import drag_table
@@ -47,8 +49,10 @@ from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
 from dctsync.shift import RTOL
 
-_SITES = {"_stall_speed": "stall scan", "_panel": "quadrature", "transition": "transition", "start": "start",
-          "_guard_at_entry": "transition", "_take": "transition"}
+#: Functions that name the site wherever they are on the stack (a transition's stall scan and peak drag are theirs).
+_INNER_SITES = {"_stall_speed": "stall scan", "_certain_stall": "stall scan", "_peak_drag": "peak drag",
+                "_panel": "quadrature"}
+_SITES = {"transition": "transition", "start": "start", "_guard_at_entry": "transition", "_take": "transition"}
 
 
 def _where():
@@ -61,7 +65,10 @@ def _where():
     if frame is None:
         return -1, "outside"
     phase = int(frame.f_locals.get("phase", -1))
-    for name in reversed(names):  # the outermost known function below simulate names the site
+    for name in names:
+        if name in _INNER_SITES:
+            return phase, _INNER_SITES[name]
+    for name in reversed(names):  # else the outermost known function below simulate names the site
         if name in _SITES:
             return phase, _SITES[name]
         if name == "_step_body":
@@ -115,7 +122,12 @@ def main(argv=None):
     parser.add_argument("--shifts", nargs="+", default=["4-3", "3-4", "2-1"])
     parser.add_argument("--temperatures", nargs="+", type=float, default=[0.0, 40.0])
     parser.add_argument("--output-speed-rpm", type=float, default=1500.0)
+    parser.add_argument("--steady-film", action="store_true",
+                        help='the open clutches\' steady film (clutches.*.film = "steady"): phase III by quadrature')
     args = parser.parse_args(argv)
+    if args.steady_film:  # the case builder's transmission, changed
+        steady = bench_engine.reference_transmission().with_values({"clutches.*.film": "steady"})
+        bench_engine.reference_transmission = lambda: steady
     for shift in args.shifts:
         for temperature in args.temperatures:
             outcome, drags, steps, rejected = count(shift, temperature, args.output_speed_rpm)
