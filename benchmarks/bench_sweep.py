@@ -11,6 +11,11 @@ output speed x 200 force and alignment samples) with ``drag_surrogate = "off"`` 
     python benchmarks/bench_sweep.py --runs 1000000  # the 10^6-run memory check
     python benchmarks/bench_sweep.py --grid-only      # a grid study with and without the drag surrogate
     python benchmarks/bench_sweep.py --slow-field     # a drawn clutch clearance: per-sample tables vs a transmission each
+    python benchmarks/bench_sweep.py --continuous     # issue 22's continuous study instead of the example
+
+``--continuous`` runs issue 22's continuous-temperature study instead (shifts 4-3, 3-4 and 2-1, temperature
+uniform -10...60 °C, sleeve force normal 400 ± 60 N within 200...600 N, dog alignment uniform; targets >= 20,000
+runs/s on 2 workers and >= 100x the reference loop on the same rows), without the grid figure.
 
 The study is the bundled example (every adjacent shift, -20...60 °C, scattered force, cone
 friction and alignment) resized to ``--runs``; ``--warm`` restricts it to 20...60 °C, where no
@@ -44,6 +49,18 @@ def _study(runs: int, warm: bool, chunk_size: int):
                                     "design": study.design.model_copy(update={"samples": per_shift})})
 
 
+def continuous_study(runs: int, chunk_size: int):
+    """Issue 22's continuous study: 4-3, 3-4, 2-1; -10...60 °C uniform; 400 ± 60 N; alignment uniform."""
+    from dctsync.sweep import Study
+
+    return Study.from_dict({"shifts": ["4-3", "3-4", "2-1"], "chunk_size": chunk_size,
+                            "design": {"samples": max(1, math.ceil(runs / 3)), "seed": 1},
+                            "factors": {"temperature_c": {"low": -10.0, "high": 60.0},
+                                        "sleeve_force_n": {"distribution": "normal", "mean": 400.0, "std": 60.0,
+                                                           "low": 200.0, "high": 600.0},
+                                        "dog_alignment": {"distribution": "uniform01"}}})
+
+
 def _loop_rate(study, engine: str, count: int) -> float:
     from dctsync.shift import simulate_shift
 
@@ -55,8 +72,9 @@ def _loop_rate(study, engine: str, count: int) -> float:
     start = time.perf_counter()
     for i in picks:
         variant = transmission.with_values({field: float(samples[field][i])}) if field in samples else transmission
+        speed = float(samples["output_speed_rpm"][i]) if "output_speed_rpm" in samples else None
         simulate_shift(variant, shifts[samples["shift"][i]], float(samples["temperature_c"][i]),
-                       float(samples["output_speed_rpm"][i]), sleeve_force_n=float(samples["sleeve_force_n"][i]),
+                       speed, sleeve_force_n=float(samples["sleeve_force_n"][i]),
                        dog_alignment=float(samples["dog_alignment"][i]), engine=engine, record=False)
     return count / (time.perf_counter() - start)
 
@@ -179,6 +197,8 @@ def main(argv=None):
                         help="only the grid study's CPU per run with and without the drag surrogate")
     parser.add_argument("--slow-field", action="store_true",
                         help="only the CPU per run of a study drawing a clutch clearance, with and without per-sample tables")
+    parser.add_argument("--continuous", action="store_true",
+                        help="issue 22's continuous-temperature study instead of the example (no grid figure)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of the grid figure (the best is kept)")
     args = parser.parse_args(argv)
 
@@ -188,12 +208,17 @@ def main(argv=None):
     if args.slow_field:
         slow_field_figure(args.rounds)
         return
-    grid_figure(args.rounds)
-    if args.grid_only:
-        return
-    study = _study(args.runs, args.warm, args.chunk_size)
-    print(f"study: {study.n_runs:,} runs ({len(study.shift_list())} shifts, "
-          f"{'20...60' if args.warm else '-20...60'} °C), chunk_size {study.chunk_size}, rtol {study.rtol:g}")
+    if args.continuous:
+        study = continuous_study(args.runs, args.chunk_size)
+        print(f"continuous study: {study.n_runs:,} runs (4-3, 3-4, 2-1; -10...60 °C uniform; 400 ± 60 N), "
+              f"chunk_size {study.chunk_size}, rtol {study.rtol:g}, drag_surrogate {study.design.drag_surrogate}")
+    else:
+        grid_figure(args.rounds)
+        if args.grid_only:
+            return
+        study = _study(args.runs, args.warm, args.chunk_size)
+        print(f"study: {study.n_runs:,} runs ({len(study.shift_list())} shifts, "
+              f"{'20...60' if args.warm else '-20...60'} °C), chunk_size {study.chunk_size}, rtol {study.rtol:g}")
     rates = {}
     root = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     try:
@@ -218,14 +243,16 @@ def main(argv=None):
     print(f"loop of simulate_shift(engine='reference', record=False): {reference:8.1f} engagements/s")
     print(f"loop of simulate_shift(engine='compiled', record=False):  {compiled:8.1f} engagements/s")
     best = max(rates.values())
-    print(f"ratio, best sweep / reference loop: {best / reference:6.1f}x   (target >= 20x)")
+    print(f"ratio, best sweep / reference loop: {best / reference:6.1f}x   "
+          f"(target >= {100 if args.continuous else 20}x)")
     print(f"ratio, best sweep / compiled loop:  {best / compiled:6.2f}x")
     if len(rates) > 1:
         print(f"scaling, {max(rates)} workers / 1 worker: {rates[max(rates)] / rates[min(rates)]:.2f}x")
     inside, total = _engine_share(study)
     print(f"chunk 0 in one process: {total:.2f} s, of which {inside / total:.0%} inside the numba kernel "
           f"(free wheel + engine); the sweep's own overhead is {(total - inside) / study.chunk_size * 1e6:.0f} µs per run")
-    print(f"target >= 5,000 engagements/s with both cores: {'met' if best >= 5000 else 'NOT met'} ({best:.0f}/s)")
+    target = 20_000 if args.continuous else 5000
+    print(f"target >= {target:,} engagements/s with both cores: {'met' if best >= target else 'NOT met'} ({best:.0f}/s)")
     self_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     children_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     print(f"peak resident memory: this process {self_mb:.0f} MB, largest worker {children_mb:.0f} MB "

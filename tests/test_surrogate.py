@@ -8,6 +8,7 @@ import pytest
 
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
+from dctsync.clutch_film import film_term_row, full_film
 from dctsync.reflection import RPM, build_drag_model, net_drag, solve_free_wheel
 from dctsync.shift import RTOL, shift_parameters
 from dctsync.surrogate import (
@@ -19,21 +20,25 @@ from dctsync.surrogate import (
 )
 from dctsync.transmission import reference_transmission
 
-# films steady: the surrogate approximates a drag of the target speed alone (a film in time is never a surrogate's)
+# films steady: the surrogate approximates the whole drag, a function of the target speed alone; the default's film in
+# time (FILM_IN_TIME) keeps its clutch term exact at the film state passed
 TRANSMISSIONS = {variant: reference_transmission().with_values({"model_variant": variant, "clutches.*.film": "steady"})
                  for variant in ("paper", "corrected")}
+TRANSMISSIONS["film in time"] = reference_transmission()
 SHIFTS = TRANSMISSIONS["corrected"].adjacent_shifts()
 CONES = (-60.0, -5.0, 0.0, 5.0, 60.0)
 
 
 @numba.njit(cache=True)
-def _drags(omegas, cones, film, kind, dk, dc, params, on_idler, target_cone):
-    """Net drag at ``omegas[i]`` for every cone torque of ``cones``: (speeds, cones) [N m]."""
+def _drags(omegas, cones, film, kind, dk, dc, params, on_idler, target_cone, clutch_film=np.nan):
+    """Net drag at ``omegas[i]`` for every cone torque of ``cones``: (speeds, cones) [N m]; ``clutch_film`` the open
+    clutch's film state r_f^2 [m^2] (NaN: steady)."""
     out = np.empty((omegas.shape[0], cones.shape[0]))
     scratch = np.empty(kind.shape[0])
     for i in range(omegas.shape[0]):
         for j in range(cones.shape[0]):
-            out[i, j] = net_drag(omegas[i], cones[j], film, np.nan, kind, dk, dc, params, on_idler, target_cone, scratch)
+            out[i, j] = net_drag(omegas[i], cones[j], film, clutch_film, kind, dk, dc, params, on_idler, target_cone,
+                                 scratch)
     return out
 
 
@@ -74,6 +79,36 @@ def test_surrogate_is_within_its_stated_bound(variant, shift, temperature_c):
     # with the safety factor and some room
     assert 0.0 < bound <= 1e-11 * scale + 1e-10
     assert stats["low"] < model.sleeve_speed < stats["high"]
+
+
+@pytest.mark.parametrize("shift", ["4-3", "2-1", "3-4", "5-6"])
+@pytest.mark.parametrize("temperature_c", [-10.0, 40.0, 100.0])
+def test_a_film_in_time_keeps_its_clutch_exact_within_the_bound(shift, temperature_c):
+    # The default's open clutch carries its film in time: the surrogate approximates every other term and evaluates
+    # that clutch at the film state the engine passes (dry, partial, full, steady), within its bound of the exact
+    # table at each; the change with the film state is the exact clutch's, to rounding.
+    model = _model("film in time", shift, temperature_c)
+    n = model.kind.size
+    row = film_term_row(model.table, n)
+    assert row >= 0
+    surrogate = surrogate_model(model)
+    stats = surrogate_statistics(surrogate)
+    bound = surrogate_bound(surrogate)
+    assert 0.0 < bound < 1e-9
+    omegas = _speeds(model, stats, seed=len(shift) + int(temperature_c) + 7)[::4]
+    cones = np.array(CONES)
+    full = full_film(model.table, row)
+    changes = []
+    for clutch_film in (0.0, 0.3 * full, full, np.nan):
+        for film in (True, False):
+            exact = _drags(omegas, cones, film, *model.arrays, clutch_film)
+            approximate = _drags(omegas, cones, film, *surrogate.arrays, clutch_film)
+            assert np.abs(approximate - exact).max() <= bound
+            changes.append((exact, approximate))
+    (exact_dry, approximate_dry), (exact_full, approximate_full) = changes[0], changes[4]
+    scale = np.abs(exact_full).max() + np.abs(exact_dry).max()
+    assert np.allclose(approximate_full - approximate_dry, exact_full - exact_dry, rtol=0.0, atol=2 * bound + 1e-14 * scale)
+    assert np.abs(exact_full - exact_dry).max() > 1e-3  # N m: the film state matters
 
 
 def test_mesh_term_is_exact():
@@ -145,6 +180,8 @@ ENGINE_CASES = [
     ("corrected", "6-5", 40.0, 4000.0, 3000.0), ("corrected", "3-2", 100.0, 1200.0, 60.0),
     ("paper", "4-3", 40.0, 1500.0, 1000.0), ("paper", "2-3", -20.0, 2000.0, 800.0),
     ("paper", "5-4", 100.0, 3500.0, 2500.0), ("paper", "3-4", 0.0, 1000.0, 150.0),
+    ("film in time", "4-3", 40.0, 1500.0, 1000.0), ("film in time", "2-1", -10.0, 800.0, 1500.0),
+    ("film in time", "3-4", 60.0, 2000.0, 400.0), ("film in time", "6-5", 0.0, 4000.0, 3000.0),
 ]
 
 

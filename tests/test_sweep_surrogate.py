@@ -13,7 +13,7 @@ import pytest
 from dctsync.cli import main
 from dctsync.reflection import RPM, build_drag_model
 from dctsync.shift import simulate_shift
-from dctsync.surrogate import BREAK_EVEN_USES
+from dctsync.surrogate import BREAK_EVEN_USES, BREAK_EVEN_USES_FILM_IN_TIME
 from dctsync.sweep import Study, batch, load_results, run, runner, store
 from dctsync.sweep.study import METRIC_NAMES
 
@@ -34,8 +34,8 @@ RELATIVE, FLOOR = 2e-7, 2e-9
 
 @pytest.fixture(scope="module", autouse=True)
 def _steady_films(steady_reference, tmp_path_factory):
-    """The grid studies run the reference with its films steady: a surrogate approximates a drag of the target speed
-    alone, so a film in time is never a surrogate's (test_a_film_in_time_is_never_a_surrogates)."""
+    """The grid studies run the reference with its films steady (a drag of the target speed alone: the surrogate
+    covers every term); test_a_film_in_time_gets_a_surrogate_only_where_it_pays runs the default's film in time."""
     path = tmp_path_factory.mktemp("steady") / "steady.toml"
     steady_reference.to_toml(path)
     GRID["transmission"] = str(path)
@@ -48,11 +48,28 @@ def reference(steady_reference):
     return steady_reference
 
 
-def test_a_film_in_time_is_never_a_surrogates(builds):
-    study = Study.from_dict({**GRID, "transmission": "reference"})
-    frame = runner.compute_chunk(runner.Job(study, study.load_transmission()), 0)
-    assert frame["drag_surrogate_bound_nm"].isna().all() and (frame["outcome"] == "engaged").any()
-    assert builds == []
+def test_a_film_in_time_gets_a_surrogate_only_where_it_pays(builds):
+    # The default reference carries its open clutch's film in time: its surrogate keeps that clutch exact and saves
+    # less of a run, so "auto" builds none for 12 runs a case (BREAK_EVEN_USES_FILM_IN_TIME); "on" builds one per case
+    # and chunk, within its bound of the exact sweep.
+    auto = Study.from_dict({**GRID, "transmission": "reference"})
+    on = Study.from_dict({**GRID, "transmission": "reference", "design": {**GRID["design"], "drag_surrogate": "on"}})
+    off = Study.from_dict({**GRID, "transmission": "reference", "design": {**GRID["design"], "drag_surrogate": "off"}})
+    frame = runner.compute_chunk(runner.Job(auto, auto.load_transmission()), 0)
+    assert frame["drag_surrogate_bound_nm"].isna().all() and builds == []
+    assert 12 < BREAK_EVEN_USES_FILM_IN_TIME
+    approximate, exact = sweep(on), sweep(off)
+    assert len(builds) == 6  # 4 cases cut by the chunks at 20 and 40: two of them in two chunks
+    bound = approximate["drag_surrogate_bound_nm"].to_numpy()
+    assert np.all((bound > 0.0) & (bound < 1e-9))  # N m
+    assert approximate["outcome"].tolist() == exact["outcome"].tolist() and (exact["outcome"] == "engaged").any()
+    assert approximate["reason"].tolist() == exact["reason"].tolist()
+    relative = RELATIVE + bound.max() / approximate["cone_torque_nm"].min()
+    for name in METRIC_NAMES:
+        a, b = approximate[name].to_numpy(dtype=float), exact[name].to_numpy(dtype=float)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        ok = ~np.isnan(b)
+        assert np.all(np.abs(a[ok] - b[ok]) <= relative * np.abs(b[ok]) + FLOOR), name
 
 
 def grid_study(**design) -> Study:

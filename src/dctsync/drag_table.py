@@ -62,13 +62,15 @@ _CODE, _DK, _DC, _IDLER, _FILM, _COEFFICIENTS = range(6)
 # (evaluated outside the surrogate's speed range) and two SURROGATE_PANEL rows per panel, in
 # increasing speed: the first ``(code, low, high, c_0 .. c_n)`` the series of the net drag without the
 # mesh and without the target's own film, the second ``(code, centre, 2 / width, d_0 .. d_n)`` that of
-# the drags on the target idler without that film. The film (a linear term) and the mesh loss stay exact.
+# the drags on the target idler without that film. The film (a linear term) and the mesh loss stay exact,
+# and so does an open clutch whose film the engine carries in time (its drag depends on that state, not on
+# the speed alone): both series then leave it out too, and it is evaluated with the film state passed.
 SURROGATE_TERM, SURROGATE_PANEL = 6.0, 7.0
 # Header row: code, speed range [rad/s], first panel row, (the film column, kept 0), panel count, row of the
 # target's film term and of the mesh term (-1: none), stated error bound [N m], its two parts, exact
-# evaluations spent building it.
+# evaluations spent building it, row of the clutch term with the film in time evaluated exactly (-1: none).
 (_S_LOW, _S_HIGH, _S_FIRST, _S_COUNT, _S_FILM_ROW, _S_MESH_ROW, _S_BOUND, _S_BOUND_TOTAL, _S_BOUND_IDLER,
- _S_EVALUATIONS) = (1, 2, 3, 5, 6, 7, 8, 9, 10, 11)
+ _S_EVALUATIONS, _S_CLUTCH_ROW) = (1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12)
 
 
 _PARAMETER_COLUMNS = 16
@@ -313,10 +315,11 @@ def _mesh_torque(omega, coefficient, carried):
 
 
 @numba.njit(cache=True, inline="always")
-def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
+def _surrogate_drag(omega, cone_torque, target_cone_film, clutch_film, params, head):
     """Net drag [N m] from the Chebyshev panels of the surrogate table whose header is row ``head``.
 
-    ``omega`` must lie in the header's speed range. The target's film and the mesh are the exact terms.
+    ``omega`` must lie in the header's speed range. The target's film, the mesh and an open clutch whose film is
+    in time (at its state ``clutch_film`` r_f^2 [m^2], NaN: steady) are the exact terms.
     """
     first = int(params[head, _S_FIRST])
     lo = 0
@@ -340,6 +343,17 @@ def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
     total = params[rt, c] + x * t1 - t2
     idler_drag = params[ri, c] + x * i1 - i2
     a = _COEFFICIENTS
+    r = int(params[head, _S_CLUTCH_ROW])
+    if r >= 0:  # the open clutch with its film state ``clutch_film``, exactly as _folded_net_drag evaluates it
+        k = params[r, _DK]
+        torque = -_clutch_pack_drag_film(
+            k * omega + params[r, _DC], clutch_film, params[r, a], params[r, a + 1], params[r, a + 2],
+            params[r, a + 3], params[r, a + 4], params[r, a + 5], params[r, a + 6], params[r, a + 7], params[r, a + 8],
+            params[r, a + 9], params[r, a + 10], params[r, a + 11], params[r, a + 12], params[r, a + 13],
+            params[r, a + 14], params[r, a + 15], params[r, a + 16]) * k
+        total += torque
+        if params[r, _IDLER] != 0.0:
+            idler_drag += torque
     film = int(params[head, _S_FILM_ROW])
     if film >= 0 and target_cone_film:
         torque = params[film, a] * omega + params[film, a + 1]
@@ -360,15 +374,17 @@ def _net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, 
     :func:`reflected_element_torques` to rounding. Given a bare element table
     (``ShiftDragModel.params``, no terms) it evaluates that sum instead, in ``scratch``. ``film`` is the
     open clutch's film state r_f^2 [m^2] where the engine integrates it, NaN for the steady film (a
-    surrogate, built for the steady film, is used only then).
+    surrogate of a steady film's table is used only then; one whose clutch term is exact, for any film).
     """
     if params.shape[0] == kind.shape[0]:  # bool(): a Literal[bool] argument would compile _bare_net_drag again
         return _bare_net_drag(omega, cone_torque, bool(target_cone_film), film, kind, dk, dc, params, on_idler,
                               target_cone, scratch)
     head = kind.shape[0]
+    # (a surrogate of a steady film holds the clutch's drag at the steady film only; one whose clutch is exact
+    # takes any film state)
     if (params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]
-            and film != film):
-        return _surrogate_drag(omega, cone_torque, target_cone_film, params, head)
+            and (film != film or params[head, _S_CLUTCH_ROW] >= 0.0)):
+        return _surrogate_drag(omega, cone_torque, target_cone_film, film, params, head)
     # (outside the surrogate's range the exact terms; its header and panel rows are skipped there)
     return _folded_net_drag(omega, cone_torque, target_cone_film, film, head, params)
 

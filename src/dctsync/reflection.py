@@ -72,6 +72,7 @@ from dctsync.drag_table import (  # noqa: F401
     _S_BOUND,
     _S_BOUND_IDLER,
     _S_BOUND_TOTAL,
+    _S_CLUTCH_ROW,
     _S_COUNT,
     _S_EVALUATIONS,
     _S_FILM_ROW,

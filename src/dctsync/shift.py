@@ -197,7 +197,8 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
         decide (summary-only compiled runs of a case that has already cost the exact engine one
         surrogate build, :func:`dctsync.surrogate.should_use_surrogate`; never a single run, never a
         recorded one); ``True`` always, ``False`` never. :attr:`ShiftResult.drag_surrogate_bound_nm`
-        says whether it was used. A film that fills and drains in time (below) is never a surrogate's.
+        says whether it was used. An open clutch whose film fills and drains in time (below) stays exact
+        in it, at the film state the engine carries.
     open_flow_l_min : float, optional
         Flow to the open pack [L/min] from the start (before any change), its film steady with it and the
         target side free-wheeling; its cooling strategy's at ``temperature_c`` when omitted.
@@ -238,8 +239,7 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
     if surrogate is not None and not isinstance(surrogate, (bool, np.bool_)):
         raise ValueError(f"surrogate = {check.echo(surrogate)}: must be True, False or None (the policy)")
     use = None
-    if (engine == "compiled" and drag is None and not prepared.film_dynamic
-            and (surrogate is True or (surrogate is None and not record))):
+    if engine == "compiled" and drag is None and (surrogate is True or (surrogate is None and not record)):
         use = _surrogate_use(model)
         if surrogate is True and use[3] is None:
             use[3] = surrogate_model(model)
@@ -294,7 +294,6 @@ class _Prepared:
     row_constants: tuple
     open_flow_l_min: float  # the open pack's flow at the start [L/min]
     flow_changes: tuple  # ((time_s, flow_l_min), ...)
-    film_dynamic: bool  # the engine integrates the open clutch's film (no surrogate)
 
 
 #: Prepared calls by their arguments (:func:`simulate_shift`). Only calls whose arguments are all of
@@ -392,7 +391,7 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
                      temperature_c=temperature_c, model=model, arrays=model.arrays, initial_speed=initial_speed, P=P,
                      atol=hybrid.absolute_tolerances(sleeve_speed, energy_scale), notes=tuple(notes[initial_speed]),
                      force_profile=force_profile_record(actuator), row_constants=row_constants,
-                     open_flow_l_min=float(start_flow), flow_changes=changes, film_dynamic=dynamic)
+                     open_flow_l_min=float(start_flow), flow_changes=changes)
 
 
 #: Surrogate bookkeeping by drag model: ``id -> [model, exact runs, their kernel CPU after the first [s],

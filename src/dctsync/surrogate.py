@@ -8,7 +8,10 @@ term ``a omega + b``. So two functions of ``omega`` alone are approximated, each
 drag's kinks (:attr:`dctsync.reflection.ShiftDragModel.kinks`): the net drag without the mesh and
 the target's film, and the drags on the target idler without that film. The film and the mesh are
 then added by the same code as the exact path, so the surrogate is exact in the cone torque and the
-switch.
+switch. Where the engine carries the open clutch's film in time (``clutches.<pack>.film = "dynamic"``,
+the default), the clutch's drag depends on that state, not on the speed alone: both functions leave
+the clutch term out too, and it is evaluated exactly with the film state the engine passes, as the
+film and the mesh are.
 
 Each function is a Chebyshev series of degree :data:`dctsync.reflection.SURROGATE_DEGREE` on
 panels whose edges are the kinks, a panel being halved until its series meets the tolerance: first
@@ -38,6 +41,7 @@ from dctsync.reflection import (
     _S_BOUND,
     _S_BOUND_IDLER,
     _S_BOUND_TOTAL,
+    _S_CLUTCH_ROW,
     _S_COUNT,
     _S_EVALUATIONS,
     _S_FILM_ROW,
@@ -75,6 +79,10 @@ MAX_PANELS = 2048
 
 #: Uses of one model from which building its surrogate pays (see :func:`should_use_surrogate`).
 BREAK_EVEN_USES = 8
+#: The same where the open clutch's film is in time and its term stays exact (:func:`break_even_uses`): the
+#: surrogate saves less of a run (``benchmarks/bench_surrogate.py``, 4->3 and 2->1 at -10 and 40 °C: the kernel
+#: 50-96 µs a run of 220-370 µs, a build 1.1-1.9 ms; 14-24 uses pay a build).
+BREAK_EVEN_USES_FILM_IN_TIME = 24
 #: CPU time of a build [s]: 2.5-5.5 ms measured (about 1,500-3,400 exact evaluations; the most at -20 °C).
 BUILD_CPU_S = 4e-3
 
@@ -97,6 +105,13 @@ def should_use_surrogate(uses: int, exact_cpu_s: float | None = None) -> bool:
     if exact_cpu_s is not None:
         return exact_cpu_s >= BUILD_CPU_S
     return uses >= BREAK_EVEN_USES
+
+
+def break_even_uses(model: ShiftDragModel) -> int:
+    """Uses of ``model`` from which its surrogate pays: :data:`BREAK_EVEN_USES`, or
+    :data:`BREAK_EVEN_USES_FILM_IN_TIME` where the open clutch's film is in time (its term exact)."""
+    n = model.kind.shape[0]
+    return BREAK_EVEN_USES_FILM_IN_TIME if n and film_term_row(model.table, n) >= 0 else BREAK_EVEN_USES
 
 
 @numba.njit(cache=True)
@@ -224,9 +239,6 @@ def surrogate_table(model: ShiftDragModel) -> np.ndarray:
         raise ValueError("the drag table is too narrow for a Chebyshev panel")
     n = model.kind.shape[0]
     table = model.table
-    if film_term_row(table, n) >= 0:
-        raise ValueError("the open clutch's film fills and drains in time: its drag is not a function of the target "
-                         "speed alone, which a surrogate is")
     if uses_surrogate(model):
         return table
     terms = table[n:]
@@ -237,6 +249,10 @@ def surrogate_table(model: ShiftDragModel) -> np.ndarray:
     # the exact parts by net_drag itself: the whole table without its mesh, and its idler terms alone
     total_table = table.copy()
     total_table[n + mesh_rows, _CODE] = 0.0  # a row of code 0 is padding
+    # an open clutch whose film the engine carries in time is not a function of the speed alone: it stays exact
+    clutch_row = int(film_term_row(table, n))
+    if clutch_row >= 0:
+        total_table[clutch_row, _CODE] = 0.0
     idler_table = total_table.copy()
     idler_table[n + np.flatnonzero(terms[:, _IDLER] == 0.0), _CODE] = 0.0
     low, high = model.equilibrium_bracket()
@@ -266,6 +282,7 @@ def surrogate_table(model: ShiftDragModel) -> np.ndarray:
     out[head, _S_COUNT] = count
     out[head, _S_FILM_ROW] = n + 1 + film_rows[0] if film_rows.size else -1
     out[head, _S_MESH_ROW] = n + 1 + mesh_rows[0] if mesh_rows.size else -1
+    out[head, _S_CLUTCH_ROW] = clutch_row + 1 if clutch_row >= 0 else -1  # (the terms move one row down)
     out[head, _S_BOUND] = bound_total + abs(mesh_coefficient) * bound_idler
     out[head, _S_BOUND_TOTAL] = bound_total
     out[head, _S_BOUND_IDLER] = bound_idler

@@ -41,7 +41,6 @@ from dctsync.reflection import (
     equilibrium_brackets,
     fold_drag_tables,
     free_wheel_root,
-    film_term_row,
     net_drag_call,
     part_kinematics,
 )
@@ -577,8 +576,7 @@ def simulate_cases(transmission: Transmission, model: ShiftDragModel, P: np.ndar
     free_wheels = _free_wheels(cases.tables, model.kind, model.dk, cases.dc, model.on_idler, model.target_cone,
                                cases.locked, cases.low, cases.high)
     engine_tables, bounds = {}, {}
-    # (an open-clutch film that fills and drains in time is never a surrogate's: its drag is not one of the speed alone)
-    if surrogate and model.kind.size and film_term_row(model.table, model.kind.size) < 0:
+    if surrogate and model.kind.size:
         runs = np.bincount(cases.which, minlength=cases.first.size)
         # a case without a free-wheeling speed does not run; one with too few rows would not pay its build
         for j in np.flatnonzero((free_wheels[0] == FREE_WHEEL_OK) & (runs >= min_case_runs)):

@@ -22,7 +22,7 @@ from dctsync.reflection import (
     solve_free_wheel,
 )
 from dctsync.shift import metrics_table
-from dctsync.surrogate import BREAK_EVEN_USES, should_use_surrogate
+from dctsync.surrogate import break_even_uses, should_use_surrogate
 from dctsync.sweep import batch, drag_fields
 from dctsync.sweep.study import OPERATING_POINTS, SCALAR_FACTORS, Study
 from dctsync.thermal import thermal_metrics
@@ -129,8 +129,9 @@ def uses_drag_surrogate(study: Study) -> bool:
     ``"auto"`` applies the rent-or-buy rule of :func:`dctsync.shift.simulate_shift`
     (:func:`dctsync.surrogate.should_use_surrogate`) to :func:`runs_per_drag_case`, known before
     anything runs: a build costs about :data:`dctsync.surrogate.BREAK_EVEN_USES` exact runs. Under
-    ``"auto"`` a case is then built only where a chunk holds that many of its runs
-    (:func:`compute_chunk`). Both depend on the study alone (its chunk size included), so the table is
+    ``"auto"`` a case is then built only where a chunk holds as many of its runs as its build needs to pay
+    (:func:`dctsync.surrogate.break_even_uses`: more where the open clutch's film is in time, its term exact;
+    :func:`compute_chunk`). Both depend on the study alone (its chunk size included), so the table is
     the same whatever the workers and however the run is interrupted and resumed.
     """
     if study.design.drag_surrogate != "auto":
@@ -246,7 +247,7 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     surrogate = uses_drag_surrogate(study)
     # "auto" builds only for a case that holds enough of this chunk's runs to pay (a grid cell cut by a
     # chunk boundary may leave a few in one chunk); "on" for every case
-    min_case_runs = BREAK_EVEN_USES if study.design.drag_surrogate == "auto" else 1
+    auto = study.design.drag_surrogate == "auto"
 
     # Transmission variants: one per distinct tuple of the slow fields' values.
     variants: dict[tuple, Transmission | str] = {(): base}
@@ -298,7 +299,7 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
         drawn = {path: samples[path][rows] for path in drag}
         params = _drag_field_parameters(transmission, model, kinematics, temperatures, drawn) if drag else None
         group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate,
-                                     min_case_runs, params, tuple(drawn.values()))
+                                     break_even_uses(model) if auto else 1, params, tuple(drawn.values()))
         status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
         bound[rows] = group.drag_surrogate_bound_nm
         ran = status == batch.FREE_WHEEL_OK
