@@ -10,9 +10,19 @@ For the reference shifts at 40 °C, 1500 rpm (and ``--temperatures``), prints
   evaluations per run, the largest event-time difference between the two, and the break-even number of
   uses (build CPU / kernel CPU saved per run).
 
-CPU time (``time.process_time``), best of ``--rounds`` rounds, the two tables run alternately.
+CPU time (``time.process_time``), best of ``--rounds`` rounds, the two tables run alternately. The
+transmission is the reference, its open clutch's film in time (the surrogate keeps that clutch exact).
+
+What a surrogate over a study with a continuous temperature would cost (issue 22 item 2):
+``--tolerance`` builds with a looser panel tolerance [N m] (the floor a per-row build cannot go below: one panel
+per kink interval), and a break-even below one use is a per-row build that pays within its own run;
+``--temperature-degree`` prints instead the Chebyshev degree in the temperature over ``--temperature-range``
+that the net drag without the clutch needs at fixed speeds to 1e-12 of its scale (a surrogate over speed and
+temperature), or "none" where a kink crosses that speed as the oil warms.
 
     python benchmarks/bench_surrogate.py [--repeats 200] [--rounds 5] [--shifts 4-3,2-1] [--temperatures 40]
+    python benchmarks/bench_surrogate.py --shifts 4-3,3-4,2-1 --temperatures=-10,25,60 --tolerance 1e-5
+    python benchmarks/bench_surrogate.py --shifts 4-3,2-1 --temperature-degree
 """
 
 from __future__ import annotations
@@ -48,6 +58,35 @@ def _events(outcome_c):
     outcome, C = outcome_c[0], outcome_c[1]
     times = np.r_[C[hybrid.C_ENTRY_TIME + 1:hybrid.C_ENTRY_TIME + 8], C[hybrid.C_END_TIME]]
     return int(outcome), int(C[hybrid.C_REASON]), times
+
+
+def temperature_degrees(shift, low_c, high_c, nodes=64):
+    """Chebyshev degree in the temperature over ``[low_c, high_c]`` of the net drag without the open clutch,
+    at fixed target speeds (fractions of the sleeve speed): ``[(fraction, degree or None)]``."""
+    from numpy.polynomial import chebyshev
+
+    from dctsync.clutch_film import corrected_clutch_row
+    from dctsync.reflection import RPM, build_drag_model, net_drag_call
+    from dctsync.transmission import reference_transmission
+
+    transmission = reference_transmission()
+    engaged, target = transmission.shift_pair(shift)
+    x = np.cos(np.pi * (np.arange(nodes) + 0.5) / nodes)
+    models = [build_drag_model(transmission, target, engaged, 1500.0 * RPM, float(t))
+              for t in 0.5 * (low_c + high_c) + 0.5 * (high_c - low_c) * x]
+    n = models[0].kind.size
+    out = []
+    for fraction in (0.3, 0.7, 0.95, 1.05, 1.3):
+        values = []
+        for m in models:
+            table = m.table.copy()
+            table[corrected_clutch_row(table, n), 0] = 0.0  # (code 0: padding) the clutch stays exact
+            values.append(net_drag_call(fraction * m.sleeve_speed, 0.0, False, np.nan, m.kind, m.dk, m.dc, table,
+                                        m.on_idler, m.target_cone, np.empty(n)))
+        c = np.abs(chebyshev.chebfit(x, np.array(values), nodes - 1))
+        tolerance = 1e-12 * np.abs(values).max() + 1e-12
+        out.append((fraction, next((k for k in range(nodes) if np.all(c[k:] < tolerance)), None)))
+    return out
 
 
 def figures(shift, temperature_c, repeats, rounds):
@@ -92,7 +131,22 @@ def main(argv=None):
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--shifts", default="4-3,2-1,5-6")
     parser.add_argument("--temperatures", default="40")
+    parser.add_argument("--tolerance", type=float, help="panel tolerance [N m] (default the surrogate's 1e-11)")
+    parser.add_argument("--temperature-degree", action="store_true",
+                        help="the net drag's Chebyshev degree in the temperature at fixed speeds, instead")
+    parser.add_argument("--temperature-range", default="-10,60", help="°C, for --temperature-degree")
     args = parser.parse_args(argv)
+    if args.temperature_degree:
+        low, high = (float(t) for t in args.temperature_range.split(","))
+        for shift in args.shifts.split(","):
+            degrees = ", ".join(f"{f:g}: {d if d is not None else 'none'}" for f, d in temperature_degrees(shift, low, high))
+            print(f"{shift}, {low:g}...{high:g} °C, degree in T for 1e-12 of the scale, by speed / sleeve speed: {degrees}")
+        return
+    if args.tolerance is not None:
+        import dctsync.surrogate as surrogate
+
+        surrogate.ABSOLUTE_TOLERANCE, surrogate.RELATIVE_TOLERANCE = args.tolerance, 0.1 * args.tolerance
+
     print(f"CPU time (time.process_time), best of {args.rounds} rounds; compiled DP5(4) rtol {RTOL['compiled']:g}, "
           "summary only, 1500 rpm")
     for shift in args.shifts.split(","):

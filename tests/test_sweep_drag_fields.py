@@ -187,7 +187,7 @@ def test_a_grid_of_drag_field_values_shares_surrogates_as_a_transmission_per_val
                     "output_speed_rpm": {"values": [1500.0]},
                     "clutches.*.clearance_mm": {"values": [0.1, 0.3]},
                     "sleeve_force_n": {"low": 300.0, "high": 500.0}}})
-    # a steady film (a film that fills and drains in time is never a surrogate's)
+    # a steady film: the surrogate covers every term (a film in time keeps its clutch exact)
     steady = study.load_transmission().with_values({"clutches.*.film": "steady"})
     job = runner.Job(study, steady)
     fast = runner.compute_chunk(job, 0)
