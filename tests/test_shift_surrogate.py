@@ -10,6 +10,7 @@ import pytest
 from dctsync import shift
 from dctsync.shift import simulate_shift
 from dctsync.surrogate import BUILD_CPU_S
+from dctsync.transmission import reference_transmission
 
 @pytest.fixture(scope="module")
 def reference(steady_reference):
@@ -57,3 +58,23 @@ def test_surrogate_true_forces_it_and_other_values_are_refused(reference):
     assert forced.metrics["engagement_time_s"] == pytest.approx(exact.metrics["engagement_time_s"], rel=1e-7)
     with pytest.raises(ValueError, match="surrogate = 'yes'"):
         simulate_shift(reference, "2-3", 40.0, surrogate="yes")
+
+
+def test_a_film_in_time_gets_the_surrogate_of_a_repeated_case(clock):
+    # The default reference carries its open clutch's film in time: the surrogate keeps that clutch exact at the film
+    # state, and the policy switches to it as for a steady film; the run ends as the exact one does, its metrics and
+    # its film at the end within the engine's accuracy (1e-7).
+    transmission = reference_transmission()
+    exact = simulate_shift(transmission, "4-3", 40.0, record=False, surrogate=False)
+    assert exact.drag_surrogate_bound_nm is None and exact.open_clutch["film"] == "dynamic"
+    bounds = [simulate_shift(transmission, "4-3", 40.0, record=False).drag_surrogate_bound_nm for _ in range(12)]
+    switch = bounds.index(next(b for b in bounds if b is not None))
+    assert switch == math.ceil(BUILD_CPU_S / TICK) + 1
+    assert 0.0 < bounds[switch] < 1e-9  # N m
+    approximate = simulate_shift(transmission, "4-3", 40.0, record=False)
+    assert approximate.drag_surrogate_bound_nm == bounds[switch]
+    assert approximate.outcome == exact.outcome == "engaged" and approximate.reason == exact.reason
+    for name in ("engagement_time_s", "speed_matching_time_s", "cone_friction_work_j", "peak_drag_nm"):
+        assert approximate.metrics[name] == pytest.approx(exact.metrics[name], rel=1e-7), name
+    end = "oil_fraction_end"
+    assert approximate.open_clutch[end] == pytest.approx(exact.open_clutch[end], rel=1e-7)
