@@ -6,7 +6,7 @@ terms (:func:`fold_drag_tables`) that :func:`net_drag` evaluates, exact or throu
 :mod:`dctsync.reflection`'s.
 
 One module for a reason: :func:`net_drag` and the kernels it calls (``_folded_net_drag``,
-``_surrogate_drag``, ``_mesh_torque``, ``_bearing_ramp``...) run at every right-hand side of the compiled
+``_surrogate_parts``, ``_mesh_torque``, ``_bearing_ramp``...) run at every right-hand side of the compiled
 engine; they stay together so that numba inlines them within one module and ``cache=True`` sees an edit of
 any of them (it does not see edits in callees of other modules).
 """
@@ -315,12 +315,10 @@ def _mesh_torque(omega, coefficient, carried):
 
 
 @numba.njit(cache=True, inline="always")
-def _surrogate_drag(omega, cone_torque, target_cone_film, clutch_film, params, head):
-    """Net drag [N m] from the Chebyshev panels of the surrogate table whose header is row ``head``.
-
-    ``omega`` must lie in the header's speed range. The target's film, the mesh and an open clutch whose film is
-    in time (at its state ``clutch_film`` r_f^2 [m^2], NaN: steady) are the exact terms.
-    """
+def _surrogate_parts(omega, target_cone_film, params, head):
+    """(net drag without the mesh, drags on the target idler) [N m] from the Chebyshev panels of the surrogate table
+    whose header is row ``head`` and the target's own cone film (exact, if ``target_cone_film``); ``omega`` must lie
+    in the header's speed range. Without an open clutch whose film is in time, whose row stays exact."""
     first = int(params[head, _S_FIRST])
     lo = 0
     hi = int(params[head, _S_COUNT]) - 1
@@ -342,28 +340,13 @@ def _surrogate_drag(omega, cone_torque, target_cone_film, clutch_film, params, h
         i1, i2 = (params[ri, j] - i2) + x2 * i1, i1
     total = params[rt, c] + x * t1 - t2
     idler_drag = params[ri, c] + x * i1 - i2
-    a = _COEFFICIENTS
-    r = int(params[head, _S_CLUTCH_ROW])
-    if r >= 0:  # the open clutch with its film state ``clutch_film``, exactly as _folded_net_drag evaluates it
-        k = params[r, _DK]
-        torque = -_clutch_pack_drag_film(
-            k * omega + params[r, _DC], clutch_film, params[r, a], params[r, a + 1], params[r, a + 2],
-            params[r, a + 3], params[r, a + 4], params[r, a + 5], params[r, a + 6], params[r, a + 7], params[r, a + 8],
-            params[r, a + 9], params[r, a + 10], params[r, a + 11], params[r, a + 12], params[r, a + 13],
-            params[r, a + 14], params[r, a + 15], params[r, a + 16]) * k
-        total += torque
-        if params[r, _IDLER] != 0.0:
-            idler_drag += torque
     film = int(params[head, _S_FILM_ROW])
     if film >= 0 and target_cone_film:
-        torque = params[film, a] * omega + params[film, a + 1]
+        torque = params[film, _COEFFICIENTS] * omega + params[film, _COEFFICIENTS + 1]
         total += torque
         if params[film, _IDLER] != 0.0:
             idler_drag += torque
-    mesh = int(params[head, _S_MESH_ROW])
-    if mesh >= 0:
-        total += _mesh_torque(omega, params[mesh, a], cone_torque + idler_drag)
-    return total
+    return total, idler_drag
 
 
 def _net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, on_idler, target_cone, scratch):
@@ -380,13 +363,20 @@ def _net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, 
         return _bare_net_drag(omega, cone_torque, bool(target_cone_film), film, kind, dk, dc, params, on_idler,
                               target_cone, scratch)
     head = kind.shape[0]
-    # (a surrogate of a steady film holds the clutch's drag at the steady film only; one whose clutch is exact
-    # takes any film state)
-    if (params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]
-            and (film != film or params[head, _S_CLUTCH_ROW] >= 0.0)):
-        return _surrogate_drag(omega, cone_torque, target_cone_film, film, params, head)
-    # (outside the surrogate's range the exact terms; its header and panel rows are skipped there)
-    return _folded_net_drag(omega, cone_torque, target_cone_film, film, head, params)
+    start, stop, total, idler_drag, mesh = head, params.shape[0], 0.0, 0.0, -1
+    if params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]:
+        # every term in the panels holds for the steady film only (the clutch's drag at that film); an open clutch
+        # with its film in time stays exact: its row alone by the terms' loop below, for any film state
+        clutch = int(params[head, _S_CLUTCH_ROW])
+        if clutch >= 0 or film != film:
+            total, idler_drag = _surrogate_parts(omega, target_cone_film, params, head)
+            mesh = int(params[head, _S_MESH_ROW])
+            start = stop = 0
+            if clutch >= 0:
+                start, stop = clutch, clutch + 1
+    # (outside the surrogate's range the exact terms; its header and panel rows are skipped there). One inlined copy
+    # of the terms' loop and of the panels per copy of the drag: each more compiled the engine's drag again.
+    return _folded_net_drag(omega, cone_torque, target_cone_film, film, start, stop, total, idler_drag, mesh, params)
 
 
 #: :func:`_net_drag` inlined into the engine's drag (every step evaluates it).
@@ -397,13 +387,11 @@ net_drag_call = numba.njit(cache=True)(_net_drag)
 
 
 @numba.njit(cache=True, inline="always")
-def _folded_net_drag(omega, cone_torque, target_cone_film, film, n, params):
-    """Net drag from the folded terms of the drag table ``params`` (its rows from ``n`` on) [N m]."""
-    total = 0.0
-    idler_drag = 0.0
-    mesh = -1
+def _folded_net_drag(omega, cone_torque, target_cone_film, film, start, stop, total, idler_drag, mesh, params):
+    """Net drag from the folded terms in rows ``start`` to ``stop`` of the drag table ``params`` [N m], added to
+    ``total`` (``idler_drag`` of it on the target idler), with the mesh row ``mesh`` if none is among them (-1)."""
     a = _COEFFICIENTS
-    for r in range(n, params.shape[0]):
+    for r in range(start, stop):
         # the code as an integer: one compare per case (a float's also tests for NaN), the frequent ones first
         code = int(params[r, _CODE])
         if code == _WINDAGE_CODE:

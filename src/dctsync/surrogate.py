@@ -135,7 +135,7 @@ def _chebyshev_matrix():
 
 @numba.njit(cache=True, inline="always")
 def _clenshaw(c, x):
-    """The series ``sum_k c_k T_k(x)``, in the order of the table's evaluation (:func:`reflection._surrogate_drag`)."""
+    """The series ``sum_k c_k T_k(x)``, in the order of the table's evaluation (``drag_table._surrogate_parts``)."""
     b1 = 0.0
     b2 = 0.0
     x2 = 2.0 * x
