@@ -80,8 +80,9 @@ MAX_PANELS = 2048
 #: Uses of one model from which building its surrogate pays (see :func:`should_use_surrogate`).
 BREAK_EVEN_USES = 8
 #: The same where the open clutch's film is in time and its term stays exact (:func:`break_even_uses`): the
-#: surrogate saves less of a run (``benchmarks/bench_surrogate.py``, 4->3 and 2->1 at -10 and 40 °C: the kernel
-#: 50-96 µs a run of 220-370 µs, a build 1.1-1.9 ms; 14-24 uses pay a build).
+#: surrogate saves less of a run (``benchmarks/bench_surrogate.py``, 4->3 and 2->1 at -10 and 40 °C, two runs: the
+#: kernel 50-140 µs a run of 220-430 µs, a build 1.1-2.5 ms; 14-42 uses pay a build, 18-23 at 40 °C, whose full
+#: engagements set it as they set BREAK_EVEN_USES).
 BREAK_EVEN_USES_FILM_IN_TIME = 24
 #: CPU time of a build [s]: 2.5-5.5 ms measured (about 1,500-3,400 exact evaluations; the most at -20 °C).
 BUILD_CPU_S = 4e-3
