@@ -143,7 +143,7 @@ def main(argv=None):
             print(f"{shift}, {low:g}...{high:g} °C, degree in T for 1e-12 of the scale, by speed / sleeve speed: {degrees}")
         return
     if args.tolerance is not None:
-        import dctsync.surrogate as surrogate
+        from dctsync import surrogate
 
         surrogate.ABSOLUTE_TOLERANCE, surrogate.RELATIVE_TOLERANCE = args.tolerance, 0.1 * args.tolerance
 

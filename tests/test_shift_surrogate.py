@@ -12,6 +12,7 @@ from dctsync.shift import simulate_shift
 from dctsync.surrogate import BUILD_CPU_S
 from dctsync.transmission import reference_transmission
 
+
 @pytest.fixture(scope="module")
 def reference(steady_reference):
     """The reference with its open clutches' films steady: this module tests machinery for a drag of the speed alone."""

@@ -6,9 +6,9 @@ import numba
 import numpy as np
 import pytest
 
+from dctsync.clutch_film import film_term_row, full_film
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
-from dctsync.clutch_film import film_term_row, full_film
 from dctsync.reflection import RPM, build_drag_model, net_drag, solve_free_wheel
 from dctsync.shift import RTOL, shift_parameters
 from dctsync.surrogate import (

@@ -362,7 +362,7 @@ def _prepare(transmission, shift, temperature_c, output_speed_rpm, engine_speed_
                 _CHECKED.clear()
             _CHECKED[key] = checked
     (engaged, target, output_speed_rpm, actuator, sleeve_force_n, dog_alignment, drag, time_limit_s, open_flow_l_min,
-     changes, dynamic, film_start) = checked[1:]
+     changes, _, film_start) = checked[1:]
     temperature_c = transmission.check_temperature(temperature_c, one=True)
     start_flow = (open_flow_l_min if open_flow_l_min is not None
                   else transmission.clutches[cooling.open_pack(transmission, target)[0]].cooling.open_flow(
