@@ -6,7 +6,7 @@ terms (:func:`fold_drag_tables`) that :func:`net_drag` evaluates, exact or throu
 :mod:`dctsync.reflection`'s.
 
 One module for a reason: :func:`net_drag` and the kernels it calls (``_folded_net_drag``,
-``_surrogate_drag``, ``_mesh_torque``, ``_bearing_ramp``...) run at every right-hand side of the compiled
+``_surrogate_parts``, ``_mesh_torque``, ``_bearing_ramp``...) run at every right-hand side of the compiled
 engine; they stay together so that numba inlines them within one module and ``cache=True`` sees an edit of
 any of them (it does not see edits in callees of other modules).
 """
@@ -62,13 +62,15 @@ _CODE, _DK, _DC, _IDLER, _FILM, _COEFFICIENTS = range(6)
 # (evaluated outside the surrogate's speed range) and two SURROGATE_PANEL rows per panel, in
 # increasing speed: the first ``(code, low, high, c_0 .. c_n)`` the series of the net drag without the
 # mesh and without the target's own film, the second ``(code, centre, 2 / width, d_0 .. d_n)`` that of
-# the drags on the target idler without that film. The film (a linear term) and the mesh loss stay exact.
+# the drags on the target idler without that film. The film (a linear term) and the mesh loss stay exact,
+# and so does an open clutch whose film the engine carries in time (its drag depends on that state, not on
+# the speed alone): both series then leave it out too, and it is evaluated with the film state passed.
 SURROGATE_TERM, SURROGATE_PANEL = 6.0, 7.0
 # Header row: code, speed range [rad/s], first panel row, (the film column, kept 0), panel count, row of the
 # target's film term and of the mesh term (-1: none), stated error bound [N m], its two parts, exact
-# evaluations spent building it.
+# evaluations spent building it, row of the clutch term with the film in time evaluated exactly (-1: none).
 (_S_LOW, _S_HIGH, _S_FIRST, _S_COUNT, _S_FILM_ROW, _S_MESH_ROW, _S_BOUND, _S_BOUND_TOTAL, _S_BOUND_IDLER,
- _S_EVALUATIONS) = (1, 2, 3, 5, 6, 7, 8, 9, 10, 11)
+ _S_EVALUATIONS, _S_CLUTCH_ROW) = (1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12)
 
 
 _PARAMETER_COLUMNS = 16
@@ -313,11 +315,10 @@ def _mesh_torque(omega, coefficient, carried):
 
 
 @numba.njit(cache=True, inline="always")
-def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
-    """Net drag [N m] from the Chebyshev panels of the surrogate table whose header is row ``head``.
-
-    ``omega`` must lie in the header's speed range. The target's film and the mesh are the exact terms.
-    """
+def _surrogate_parts(omega, target_cone_film, params, head):
+    """(net drag without the mesh, drags on the target idler) [N m] from the Chebyshev panels of the surrogate table
+    whose header is row ``head`` and the target's own cone film (exact, if ``target_cone_film``); ``omega`` must lie
+    in the header's speed range. Without an open clutch whose film is in time, whose row stays exact."""
     first = int(params[head, _S_FIRST])
     lo = 0
     hi = int(params[head, _S_COUNT]) - 1
@@ -339,17 +340,13 @@ def _surrogate_drag(omega, cone_torque, target_cone_film, params, head):
         i1, i2 = (params[ri, j] - i2) + x2 * i1, i1
     total = params[rt, c] + x * t1 - t2
     idler_drag = params[ri, c] + x * i1 - i2
-    a = _COEFFICIENTS
     film = int(params[head, _S_FILM_ROW])
     if film >= 0 and target_cone_film:
-        torque = params[film, a] * omega + params[film, a + 1]
+        torque = params[film, _COEFFICIENTS] * omega + params[film, _COEFFICIENTS + 1]
         total += torque
         if params[film, _IDLER] != 0.0:
             idler_drag += torque
-    mesh = int(params[head, _S_MESH_ROW])
-    if mesh >= 0:
-        total += _mesh_torque(omega, params[mesh, a], cone_torque + idler_drag)
-    return total
+    return total, idler_drag
 
 
 def _net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, on_idler, target_cone, scratch):
@@ -360,17 +357,26 @@ def _net_drag(omega, cone_torque, target_cone_film, film, kind, dk, dc, params, 
     :func:`reflected_element_torques` to rounding. Given a bare element table
     (``ShiftDragModel.params``, no terms) it evaluates that sum instead, in ``scratch``. ``film`` is the
     open clutch's film state r_f^2 [m^2] where the engine integrates it, NaN for the steady film (a
-    surrogate, built for the steady film, is used only then).
+    surrogate of a steady film's table is used only then; one whose clutch term is exact, for any film).
     """
     if params.shape[0] == kind.shape[0]:  # bool(): a Literal[bool] argument would compile _bare_net_drag again
         return _bare_net_drag(omega, cone_torque, bool(target_cone_film), film, kind, dk, dc, params, on_idler,
                               target_cone, scratch)
     head = kind.shape[0]
-    if (params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]
-            and film != film):
-        return _surrogate_drag(omega, cone_torque, target_cone_film, params, head)
-    # (outside the surrogate's range the exact terms; its header and panel rows are skipped there)
-    return _folded_net_drag(omega, cone_torque, target_cone_film, film, head, params)
+    start, stop, total, idler_drag, mesh = head, params.shape[0], 0.0, 0.0, -1
+    if params[head, _CODE] == SURROGATE_TERM and params[head, _S_LOW] <= omega <= params[head, _S_HIGH]:
+        # every term in the panels holds for the steady film only (the clutch's drag at that film); an open clutch
+        # with its film in time stays exact: its row alone by the terms' loop below, for any film state
+        clutch = int(params[head, _S_CLUTCH_ROW])
+        if clutch >= 0 or film != film:
+            total, idler_drag = _surrogate_parts(omega, target_cone_film, params, head)
+            mesh = int(params[head, _S_MESH_ROW])
+            start = stop = 0
+            if clutch >= 0:
+                start, stop = clutch, clutch + 1
+    # (outside the surrogate's range the exact terms; its header and panel rows are skipped there). One inlined copy
+    # of the terms' loop and of the panels per copy of the drag: each more compiled the engine's drag again.
+    return _folded_net_drag(omega, cone_torque, target_cone_film, film, start, stop, total, idler_drag, mesh, params)
 
 
 #: :func:`_net_drag` inlined into the engine's drag (every step evaluates it).
@@ -381,13 +387,11 @@ net_drag_call = numba.njit(cache=True)(_net_drag)
 
 
 @numba.njit(cache=True, inline="always")
-def _folded_net_drag(omega, cone_torque, target_cone_film, film, n, params):
-    """Net drag from the folded terms of the drag table ``params`` (its rows from ``n`` on) [N m]."""
-    total = 0.0
-    idler_drag = 0.0
-    mesh = -1
+def _folded_net_drag(omega, cone_torque, target_cone_film, film, start, stop, total, idler_drag, mesh, params):
+    """Net drag from the folded terms in rows ``start`` to ``stop`` of the drag table ``params`` [N m], added to
+    ``total`` (``idler_drag`` of it on the target idler), with the mesh row ``mesh`` if none is among them (-1)."""
     a = _COEFFICIENTS
-    for r in range(n, params.shape[0]):
+    for r in range(start, stop):
         # the code as an integer: one compare per case (a float's also tests for NaN), the frequent ones first
         code = int(params[r, _CODE])
         if code == _WINDAGE_CODE:
