@@ -6,13 +6,15 @@ the first run of that shift on an empty cache (``NUMBA_CACHE_DIR`` pointed at a 
 real cache is untouched), which compiles what the command needs. Issue 22's targets: ``--version``
 < 0.3 s, a warm shift < 1 s, a first run < 30 s.
 
-Run: ``python benchmarks/bench_start.py [--repeats N] [--cold]``.
+Each line gives the CPU time (user + system) beside the wall time: on a shared machine the load stretches the wall
+time, the CPU time much less. Run: ``python benchmarks/bench_start.py [--repeats N] [--cold]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -29,10 +31,14 @@ COMMANDS = {
 }
 
 
-def wall_time(command, env=None) -> float:
+def timed(command, env=None) -> tuple[float, float]:
+    """Wall time and CPU time (user + system) of one fresh process of ``command`` [s]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main():
@@ -43,14 +49,16 @@ def main():
     subprocess.run(COMMANDS["dctsync shift 4-3 (warm)"], check=True, capture_output=True)  # fills the cache
     print(f"median wall time of {args.repeats} fresh processes (load average {os.getloadavg()[0]:.1f})")
     for label, command in COMMANDS.items():
-        samples = [wall_time(command) for _ in range(args.repeats)]
-        print(f"  {label:28s} {statistics.median(samples):7.2f} s   (min {min(samples):.2f} s)")
+        samples = [timed(command) for _ in range(args.repeats)]
+        walls, cpus = [wall for wall, _ in samples], [cpu for _, cpu in samples]
+        print(f"  {label:28s} {statistics.median(walls):7.2f} s   (min {min(walls):.2f} s; CPU {statistics.median(cpus):.2f} s)")
     if args.cold:
         folder = tempfile.mkdtemp(prefix="dctsync-numba-")
         try:
             env = dict(os.environ, NUMBA_CACHE_DIR=folder)
-            print(f"  {'dctsync shift 4-3 (cold)':28s} {wall_time(COMMANDS['dctsync shift 4-3 (warm)'], env):7.1f} s   "
-                  "(empty numba cache: compiles what the command needs)")
+            wall, cpu = timed(COMMANDS["dctsync shift 4-3 (warm)"], env)
+            print(f"  {'dctsync shift 4-3 (cold)':28s} {wall:7.1f} s   (CPU {cpu:.1f} s; empty numba cache: compiles what the "
+                  f"command needs; load average {os.getloadavg()[0]:.1f} after)")
         finally:
             shutil.rmtree(folder, ignore_errors=True)
 

@@ -110,10 +110,9 @@ def _step_body(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone
     return drag
 
 
-#: One step, inlined into the step loop; :data:`_step_retake`, the same compiled once and called, retakes a step
-#: to an event (a few times a run): a second inlined copy compiled the whole drag again (issue 22).
+#: One step, inlined into the step loop at one call site, which both steps and retakes a step to an event: a second
+#: site would compile the whole drag again (issue 22: ~10 s of a first run).
 _step = numba.njit(inline="always")(_step_body)
-_step_retake = numba.njit(cache=True)(_step_body)
 
 
 @numba.njit(cache=True, inline="always")
@@ -220,27 +219,69 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
             h = min(h, -t)
         elif phase == DOG_INDEXING and P[P_DOG_MAX_STEP] > 0.0:  # a compliant contact: steps resolve its force
             h = min(h, P[P_DOG_MAX_STEP])
-        while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
-            drag_new = _step(phase, t, y, h, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage, f,
-                             y_new, error)
-            norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED], C[C_THETA_ENTRY])
-            if norm <= 1.0:
-                break
-            growth = 1.0  # no growth right after a rejection (Hairer's DOPRI5): it would be rejected again
-            if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
-                C[C_END_TIME] = t
-                C[C_REASON] = 10
-                return DID_NOT_FINISH, C, y, times, states, phases, n_records
-            h *= max(0.2, 0.9 * norm ** -0.2)
-        _guards(phase, t + h, y_new, P, C, g_new)
         fired = -1
-        best = 2.0
-        for g in range(N_GUARDS):
-            if g_old[g] <= 0.0 and g_new[g] > 0.0:
-                fraction = _locate(phase, t, y, k, h, g, g_old[g], g_new[g], P, C, work, g_work)
-                if fraction < best:
-                    best = fraction
-                    fired = g
+        retaking = False  # after a step that crossed a guard: the same step retaken, `length` long, to the event
+        length = h
+        lo, hi, attempts = 0.0, h, 0
+        while True:  # k[0] = f(t, y) throughout: a step writes only k[1:]
+            drag_new = _step(phase, t, y, length, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k, stage,
+                             f, y_new, error)
+            if retaking:
+                # Newton on the length of a retaken exact step, started from the continuous extension's estimate and
+                # kept inside the bracket [lo, hi] (bisection when it would leave it). The guard's rate comes from the
+                # derivative at the step's end (first-same-as-last), so a retake costs one step. Each try aims half
+                # the tolerance past the estimated crossing, and a step that ends past the crossing by at most
+                # EVENT_TIME_TOLERANCE is taken: the 4th-order estimate is usually that close already, so one retake
+                # locates most events; at most 60 retakes.
+                guards(phase, t + length, y_new, P, C, g_work)
+                value = g_work[fired]
+                if value > 0.0:
+                    hi = length
+                else:
+                    lo = length
+                attempts += 1
+                if hi - lo <= EVENT_TIME_TOLERANCE:
+                    if value > 0.0:
+                        break
+                    length = hi
+                else:
+                    probe = 1e-9 * h
+                    for i in range(N_STATE):
+                        work[i] = y_new[i] + probe * f[i]
+                    guards(phase, t + length + probe, work, P, C, g_work)
+                    rate = (g_work[fired] - value) / probe
+                    if value > 0.0 and rate > 0.0 and value / rate <= EVENT_TIME_TOLERANCE:
+                        break  # the crossing lies within the tolerance before this step's end
+                    candidate = length - value / rate + 0.5 * EVENT_TIME_TOLERANCE if rate != 0.0 else 0.5 * (lo + hi)
+                    if not (lo < candidate < hi) and not (candidate == hi and value <= 0.0):
+                        candidate = 0.5 * (lo + hi)
+                    length = candidate
+                if attempts == 60:
+                    break
+                continue
+            norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED], C[C_THETA_ENTRY])
+            if norm > 1.0:
+                growth = 1.0  # no growth right after a rejection (Hairer's DOPRI5): it would be rejected again
+                if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
+                    C[C_END_TIME] = t
+                    C[C_REASON] = 10
+                    return DID_NOT_FINISH, C, y, times, states, phases, n_records
+                h *= max(0.2, 0.9 * norm ** -0.2)
+                length = h
+                continue
+            _guards(phase, t + h, y_new, P, C, g_new)
+            best = 2.0
+            for g in range(N_GUARDS):
+                if g_old[g] <= 0.0 and g_new[g] > 0.0:
+                    fraction = _locate(phase, t, y, k, h, g, g_old[g], g_new[g], P, C, work, g_work)
+                    if fraction < best:
+                        best = fraction
+                        fired = g
+            if fired < 0:
+                break
+            retaking = True
+            lo, hi = 0.0, h
+            length = min(best * h + 0.5 * EVENT_TIME_TOLERANCE, h)
         if fired < 0:
             t += h
             for i in range(N_STATE):
@@ -262,40 +303,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 k[0, i] = f[i]
             h = min(h, 1e-4)
             continue
-        # Newton on the length of a retaken exact step, started from the continuous extension's
-        # estimate and kept inside the bracket [lo, hi] (bisection when it would leave it). The guard's
-        # rate comes from the derivative at the step's end (first-same-as-last), so a retake costs one
-        # step. Each try aims half the tolerance past the estimated crossing, and a step that ends past
-        # the crossing by at most EVENT_TIME_TOLERANCE is taken: the 4th-order estimate is usually that
-        # close already, so one retake locates most events.
-        lo, hi = 0.0, h
-        step = min(best * h + 0.5 * EVENT_TIME_TOLERANCE, h)
-        for _attempt in range(60):
-            drag_new = _step_retake(phase, t, y, step, P, C, kind, dk, dc, params, on_idler, target_cone, scratch, k,
-                                    stage, f, y_new, error)
-            guards(phase, t + step, y_new, P, C, g_work)
-            value = g_work[fired]
-            if value > 0.0:
-                hi = step
-            else:
-                lo = step
-            if hi - lo <= EVENT_TIME_TOLERANCE:
-                if value > 0.0:
-                    break
-                step = hi
-                continue
-            probe = 1e-9 * h
-            for i in range(N_STATE):
-                work[i] = y_new[i] + probe * f[i]
-            guards(phase, t + step + probe, work, P, C, g_work)
-            rate = (g_work[fired] - value) / probe
-            if value > 0.0 and rate > 0.0 and value / rate <= EVENT_TIME_TOLERANCE:
-                break  # the crossing lies within the tolerance before this step's end
-            candidate = step - value / rate + 0.5 * EVENT_TIME_TOLERANCE if rate != 0.0 else 0.5 * (lo + hi)
-            if not (lo < candidate < hi) and not (candidate == hi and value <= 0.0):
-                candidate = 0.5 * (lo + hi)
-            step = candidate
-        t += step
+        t += length
         for i in range(N_STATE):
             y[i] = y_new[i]
         observe(phase, t, y, f, drag_new, P, C)
