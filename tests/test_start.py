@@ -54,3 +54,58 @@ def test_importing_the_drag_models_builds_no_ufunc():
              "print(len(lazy), built)")
     out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True).stdout.split()
     assert int(out[0]) >= 15 and int(out[1]) == 0
+
+
+def _after_shift(args: list[str]) -> dict:
+    """What a fresh ``dctsync shift ARGS`` process had loaded and built when it ended: the heavy libraries it
+    imported and the number of drag ufuncs (:class:`dctsync._ufuncs.LazyUfunc`) it built."""
+    probe = ("import contextlib, io, json, sys\n"
+             f"sys.argv = ['dctsync', 'shift', *{args!r}]\n"
+             "from dctsync.cli import main\n"
+             "with contextlib.redirect_stdout(io.StringIO()):\n"
+             "    try:\n        main()\n    except SystemExit:\n        pass\n"
+             "from dctsync._ufuncs import LazyUfunc\n"
+             "lazy = [v for name, m in list(sys.modules.items()) if name.startswith('dctsync')\n"
+             "        for v in vars(m).values() if isinstance(v, LazyUfunc)]\n"
+             "heavy = ('pandas', 'matplotlib', 'pyarrow', 'scipy.integrate', 'scipy.optimize', 'scipy.interpolate')\n"
+             "print(json.dumps({'loaded': sorted(h for h in heavy if h in sys.modules),\n"
+             "                  'ufuncs_built': sum(v._built is not None for v in lazy)}))")
+    out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True).stdout
+    return json.loads(out.splitlines()[-1])
+
+
+@pytest.mark.parametrize("args", [["4-3"], ["4-3", "--json"]])
+def test_a_shift_that_prints_loads_no_pandas_scipy_solvers_or_ufunc(args):
+    """A shift's table and JSON need neither pandas (the trace's), scipy's solvers nor a drag ufunc (whose
+    wrapper numba builds anew in every process): each was a share of a warm shift's second (issue 22)."""
+    assert _after_shift(args) == {"loaded": [], "ufuncs_built": 0}
+
+
+def test_a_shift_that_writes_its_trace_loads_pandas(tmp_path):
+    """The probe above sees what a command loads: the CSV trace is a DataFrame."""
+    assert "pandas" in _after_shift(["4-3", "--csv", str(tmp_path / "trace.csv")])["loaded"]
+
+
+def test_the_scalar_paths_give_the_ufuncs_values_bit_for_bit():
+    """One gap's film time constant and one pair's mechanical advantage (a model build's calls) run the scalar
+    kernel instead of building the ufunc: the same value, to the bit, as the ufunc gives the same inputs."""
+    import numpy as np
+
+    from dctsync.drag.clutch_film_dynamics import clutch_film_time_constant
+    from dctsync.drag.mesh import mesh_mechanical_advantage
+
+    rng = np.random.default_rng(22)
+    n = 200
+    slip, drum = rng.uniform(-600.0, 600.0, n), rng.uniform(-600.0, 600.0, n)
+    ri, h = rng.uniform(0.05, 0.09, n), rng.uniform(1e-4, 4e-4, n)
+    rho, mu = rng.uniform(820.0, 880.0, n), rng.uniform(3e-3, 0.3, n)
+    pumping, capacity = rng.uniform(1.0, 2.0, n), rng.uniform(1.0, 2.0, n)
+    taus = clutch_film_time_constant(slip, ri, h, rho, mu, drum, pumping, capacity)
+    assert [clutch_film_time_constant(*row) for row in zip(slip, ri, h, rho, mu, drum, pumping, capacity)] == list(taus)
+    u, alpha = rng.uniform(1.0, 3.5, n), rng.uniform(0.3, 0.45, n)
+    rw1 = rng.uniform(0.02, 0.06, n)
+    ro1, rw2 = rw1 * rng.uniform(1.05, 1.15, n), rw1 * u
+    ro2 = rw2 + (ro1 - rw1)
+    for variant in ("corrected", "paper"):
+        advantages = mesh_mechanical_advantage(u, alpha, ro1, rw1, ro2, rw2, variant)
+        assert [mesh_mechanical_advantage(*row, variant) for row in zip(u, alpha, ro1, rw1, ro2, rw2)] == list(advantages)

@@ -132,7 +132,11 @@ def clutch_film_time_constant(slip_speed, inner_radius, clearance, density, dyna
     mu = v.positive("dynamic_viscosity", dynamic_viscosity)
     drum = v.finite("drum_speed", drum_speed)
     pumping, _, capacity = _check_groove_factors(pumping_factor, 1.0, capacity_factor)
-    tau = _clutch_film_time_constant_ufunc(w, ri, h, rho, mu, drum, pumping, capacity)
+    if all(np.ndim(item) == 0 for item in inputs):  # one gap (a shift's summary): the kernel, not a ufunc built for it
+        tau = _clutch_film_relaxation_kernel(float(w), float(ri), float(h), 0.0, float(rho), float(mu), float(drum),
+                                             float(pumping), float(capacity))[1]
+    else:
+        tau = _clutch_film_time_constant_ufunc(w, ri, h, rho, mu, drum, pumping, capacity)
     v.no_overflow(tau, *inputs, overflowed=np.isnan(tau))  # inf is the answer where neither plate turns
     return float(tau) if all(np.ndim(item) == 0 for item in inputs) else tau
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from dctsync._ufuncs import lazy_vectorize
 from dctsync import _validation as v
@@ -127,6 +128,10 @@ def mesh_mechanical_advantage(
     rw2 = v.positive("gear_pitch_radius", gear_pitch_radius)
     v.greater_than("pinion_tip_radius", ro1, "pinion_pitch_radius", rw1)
     v.greater_than("gear_tip_radius", ro2, "gear_pitch_radius", rw2)
+    if all(np.ndim(item) == 0 for item in inputs):  # one pair (a model build): the kernel, not a ufunc built for it
+        return v.scalar_or_array(_mesh_mechanical_advantage_kernel(float(u), float(alpha), float(ro1), float(rw1),
+                                                                   float(ro2), float(rw2), float(variant_code(variant))),
+                                 *inputs)
     return v.scalar_or_array(_mesh_mechanical_advantage_ufunc(u, alpha, ro1, rw1, ro2, rw2, variant_code(variant)),
                              *inputs)
 
