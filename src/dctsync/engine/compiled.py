@@ -260,28 +260,28 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                     break
                 continue
             norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED], C[C_THETA_ENTRY])
-            if norm > 1.0:
-                growth = 1.0  # no growth right after a rejection (Hairer's DOPRI5): it would be rejected again
-                if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
-                    C[C_END_TIME] = t
-                    C[C_REASON] = 10
-                    return DID_NOT_FINISH, C, y, times, states, phases, n_records
-                h *= max(0.2, 0.9 * norm ** -0.2)
-                length = h
+            if norm <= 1.0:  # accepted (a NaN norm is not): an event inside it is located by retaking it
+                _guards(phase, t + h, y_new, P, C, g_new)
+                best = 2.0
+                for g in range(N_GUARDS):
+                    if g_old[g] <= 0.0 and g_new[g] > 0.0:
+                        fraction = _locate(phase, t, y, k, h, g, g_old[g], g_new[g], P, C, work, g_work)
+                        if fraction < best:
+                            best = fraction
+                            fired = g
+                if fired < 0:
+                    break
+                retaking = True
+                lo, hi = 0.0, h
+                length = min(best * h + 0.5 * EVENT_TIME_TOLERANCE, h)
                 continue
-            _guards(phase, t + h, y_new, P, C, g_new)
-            best = 2.0
-            for g in range(N_GUARDS):
-                if g_old[g] <= 0.0 and g_new[g] > 0.0:
-                    fraction = _locate(phase, t, y, k, h, g, g_old[g], g_new[g], P, C, work, g_work)
-                    if fraction < best:
-                        best = fraction
-                        fired = g
-            if fired < 0:
-                break
-            retaking = True
-            lo, hi = 0.0, h
-            length = min(best * h + 0.5 * EVENT_TIME_TOLERANCE, h)
+            growth = 1.0  # no growth right after a rejection (Hairer's DOPRI5): it would be rejected again
+            if not np.isfinite(norm) or h < 1e-14 * max(1.0, t):
+                C[C_END_TIME] = t
+                C[C_REASON] = 10
+                return DID_NOT_FINISH, C, y, times, states, phases, n_records
+            h *= max(0.2, 0.9 * norm ** -0.2)
+            length = h
         if fired < 0:
             t += h
             for i in range(N_STATE):
