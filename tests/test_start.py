@@ -109,3 +109,34 @@ def test_the_scalar_paths_give_the_ufuncs_values_bit_for_bit():
     for variant in ("corrected", "paper"):
         advantages = mesh_mechanical_advantage(u, alpha, ro1, rw1, ro2, rw2, variant)
         assert [mesh_mechanical_advantage(*row, variant) for row in zip(u, alpha, ro1, rw1, ro2, rw2)] == list(advantages)
+
+
+def _command(*args, code_before: str = "") -> subprocess.CompletedProcess:
+    """``dctsync ARGS`` as the console script runs it (:func:`dctsync.cli.run`), after ``code_before``."""
+    probe = f"import sys\n{code_before}\nsys.argv = ['dctsync', *{list(args)!r}]\nfrom dctsync.cli import run\nrun()\n"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+
+
+def test_the_command_exits_with_mains_code_and_its_whole_output(tmp_path):
+    """``run`` skips the interpreter's teardown: the exit code, the last line and every byte of a written file
+    are still there (the streams are flushed, the file was closed)."""
+    import json as json_module
+
+    refused = _command("shift", "9-3")
+    assert refused.returncode == 2 and refused.stderr.startswith("error: FROM-TO = 9")
+    trace = tmp_path / "trace.csv"
+    done = _command("shift", "4-3", "--json", "--csv", str(trace))
+    assert done.returncode == 0
+    assert json_module.loads(done.stdout)["outcome"] == "engaged"
+    rows = trace.read_text(encoding="utf-8").splitlines()
+    assert rows[0].startswith("time_s,") and len(rows) > 50 and len(rows[-1].split(",")) == len(rows[0].split(","))
+
+
+def test_the_command_takes_the_normal_exit_while_another_thread_runs(tmp_path):
+    """A thread still running when the command returns is joined, as a normal exit joins it: its file is written."""
+    marker = tmp_path / "joined.txt"
+    started = ("import threading, time\n"
+               f"threading.Thread(target=lambda: (time.sleep(0.5), open({str(marker)!r}, 'w').write('x'))).start()")
+    done = _command("--version", code_before=started)
+    assert done.returncode == 0 and done.stdout.startswith("dctsync ")
+    assert marker.read_text() == "x"

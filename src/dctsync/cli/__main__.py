@@ -1,5 +1,5 @@
 """``python -m dctsync.cli``: the same as the ``dctsync`` command."""
 
-from dctsync.cli import main
+from dctsync.cli import run
 
-main()
+run()

@@ -1,10 +1,13 @@
-"""The console entry point :func:`main` (``dctsync`` runs it): the refusals it makes before typer parses, and how
-each error becomes one line and an exit code (0 success, 2 bad input, 1 a failure of ours).
+"""The console entry point :func:`main` (``dctsync`` runs it, through :func:`run`): the refusals it makes before typer
+parses, and how each error becomes one line and an exit code (0 success, 2 bad input, 1 a failure of ours).
 """
 
 from __future__ import annotations
 
+import atexit
+import os
 import sys
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
@@ -201,3 +204,38 @@ def main(argv=None):
                      highlight=False, soft_wrap=True)
         sys.exit(2)
     sys.exit(0)
+
+
+def run():
+    """The ``dctsync`` command: :func:`main`, then an exit without the interpreter's teardown.
+
+    Tearing down every module and object after a command that loaded the engine (numba's and LLVM's objects among
+    them) costs ~0.35 s of CPU, a quarter of a warm ``dctsync shift`` (issue 22). The exit handlers run first
+    (logging, multiprocessing), and the standard streams are flushed; every file a command writes is closed by then
+    (written beside, then renamed). With another thread or a child process still alive the normal exit joins
+    them. An exception :func:`main` does not handle (a bug) takes the normal exit with its traceback.
+    """
+    try:
+        main()
+        code = 0
+    except SystemExit as stop:
+        code = stop.code
+    if threading.active_count() > 1 or _children_alive():
+        sys.exit(code)
+    if code is not None and not isinstance(code, int):  # sys.exit("text"): the text on stderr, code 1
+        print(code, file=sys.stderr)
+        code = 1
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):  # a closed pipe (dctsync ... | head): as Python's own exit reports it
+            code = code or 120
+    os._exit(code or 0)
+
+
+def _children_alive() -> bool:
+    multiprocessing = sys.modules.get("multiprocessing")
+    return multiprocessing is not None and bool(multiprocessing.active_children())
+
