@@ -41,3 +41,13 @@ def test_the_cli_prints_an_ignored_field_as_one_warning_line(capsys, tmp_path, r
     assert [line for line in err.splitlines() if line.strip()] == [
         'warning: gears[gear 3].synchroniser.dog_contact_stiffness_n_um = 50: has no effect while dog_contact is '
         '"rigid" (set dog_contact = "compliant" to use it, or leave it out)']
+
+
+def test_a_study_drawing_an_ignored_field_warns_once_per_field(capsys, tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text('shifts = ["4-3"]\nchunk_size = 20\n[design]\nsamples = 20\n'
+                     '[factors."gears.2.synchroniser.dog_contact_height_mm"]\nlow = 1.0\nhigh = 3.0\n')
+    code, out, err = run_cli(capsys, "sweep", study, "--out", tmp_path / "out")
+    assert code == 0
+    warned = [line for line in err.splitlines() if line.startswith("warning:")]
+    assert len(warned) == 1 and warned[0].startswith("warning: gears[gear 3].synchroniser.dog_contact_height_mm = ")

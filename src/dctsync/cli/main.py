@@ -152,12 +152,20 @@ FREE_WHEEL_HINT = ("the target side's drags decide it: check clutches.*, gears.*
 MAX_PROBLEM_LINES = 20
 
 
+#: The fields an ignored-setting warning has named in this command (a study checks many values of one field).
+_WARNED_FIELDS: set[str] = set()
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    """A transmission's ignored setting as one ``warning:`` line on stderr; any other warning as Python shows it."""
+    """A transmission's ignored setting as one ``warning:`` line on stderr, once per field and command; any other
+    warning as Python shows it."""
     from dctsync.transmission import IgnoredSettingWarning
 
     if issubclass(category, IgnoredSettingWarning):
-        errors.print(f"warning: {message}", markup=False, highlight=False, soft_wrap=True)
+        field = str(message).split(" = ", 1)[0]
+        if field not in _WARNED_FIELDS:
+            _WARNED_FIELDS.add(field)
+            errors.print(f"warning: {message}", markup=False, highlight=False, soft_wrap=True)
     else:
         sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
@@ -173,6 +181,7 @@ def main(argv=None):
         not_a_number = _not_a_number_option(argv)
         if not_a_number is not None:
             raise BadInput(not_a_number)
+        _WARNED_FIELDS.clear()
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
             code = app(args=argv, standalone_mode=False)
