@@ -22,6 +22,7 @@ longer than a few of them cannot fall between two rows.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 
 import numpy as np
@@ -115,9 +116,14 @@ def measure(transmission, shift, temperature_c, alignment, engine):
     power = mu * np.abs(normal) * u  # the fixed direction's friction power: dissipates only where u > 0
     whole = np.trapezoid(np.abs(power), t) if t.size > 1 else 0.0
     wrong = np.trapezoid(np.where(u < 0.0, -power, 0.0), t) if t.size > 1 else 0.0
+    follows = hasattr(hybrid, "C_SLIDE")  # an engine whose friction follows the sliding direction
+    # the energy balance's chamfer-friction term as the engine has it: mu F_n u, its sign the engine's direction's
+    friction_j = float(np.trapezoid(mu * normal * (np.abs(u) if follows else u), t)) if t.size > 1 else 0.0
     return {"outcome": hybrid.OUTCOMES[int(outcome)], "landings": int(C[hybrid.C_DOG_LANDINGS]),
             "landing_negative": landing_negative, "reversals": reversals, "longest_s": longest,
-            "stick": stick, "least_u": float(u.min() / np.abs(u).max()), "wrong_share": wrong / whole if whole > 0.0 else 0.0,
+            "stick": stick, "friction_j": friction_j, "time_s": C[hybrid.C_END_TIME],
+            "engine_reversals": C[hybrid.C_SLIDE_REVERSALS] if follows else np.nan,
+            "engine_sticks": C[hybrid.C_STICKS] if follows else np.nan, "least_u": float(u.min() / np.abs(u).max()), "wrong_share": wrong / whole if whole > 0.0 else 0.0,
             "peak_n": C[hybrid.C_DOG_PEAK_FORCE], "kick_rpm": C[hybrid.C_DOG_KICK] / RPM}
 
 
@@ -130,7 +136,10 @@ def main(argv=None):
                         help="dog_contact_stiffness_n_um values; 'default' for the teeth' own")
     parser.add_argument("--restitution", nargs="+", type=float, default=[0.0, 0.5, 1.0])
     parser.add_argument("--engine", default="compiled", choices=["compiled", "reference"])
+    parser.add_argument("--save", help="write every case's figures to this JSON file")
+    parser.add_argument("--compare", help="a --save file of another engine: print the metrics' changes against it")
     args = parser.parse_args(argv)
+    saved = {}
     base = reference_transmission()
     print("u: the tip's velocity along the flank, positive in the rigid VI's sliding; per shift, temperature, "
           "stiffness [N/um] and restitution, over the alignments:")
@@ -147,6 +156,8 @@ def main(argv=None):
                 transmission = base.with_values(values)
                 for temperature_c in args.temperatures:
                     results = [measure(transmission, shift, temperature_c, a, args.engine) for a in args.alignments]
+                    for a, r in zip(args.alignments, results):
+                        saved[f"{shift} {temperature_c:g} {stiffness} {restitution:g} {a:g}"] = r
                     landed = [r for r in results if r is not None]
                     if not landed:
                         print(f"{shift} {temperature_c:4.0f} C  k {stiffness:>7}  e {restitution:3.1f}: no landing")
@@ -159,6 +170,38 @@ def main(argv=None):
                           f"{reversals:3d} | {1e6 * max(r['longest_s'] for r in landed):8.2f} | "
                           f"{worst['least_u']:+.3f} | {max(r['wrong_share'] for r in landed):.2e} | {max(r['stick'] for r in landed):.3f}")
     print(f"contacts in which the sliding direction reversed: {total_reversals}")
+    if args.save:
+        with open(args.save, "w") as stream:
+            json.dump(saved, stream, default=float)
+    if args.compare:
+        compare(saved, args.compare)
+
+
+def compare(saved, path):
+    """The largest changes of the metrics against another engine's saved run, per shift, temperature, stiffness and
+    restitution over the alignments: the second-bump peak, the speed kick, the engagement time and the chamfer
+    friction's term of the energy balance."""
+    with open(path) as stream:
+        other = json.load(stream)
+    print("against", path, ": largest |change| over the alignments (peak, kick relative; time [ms]; friction work "
+          "[mJ]), this engine's reversals and sticks")
+    groups = {}
+    for key, r in saved.items():
+        if r is None or other.get(key) is None:
+            continue
+        o = other[key]
+        group = groups.setdefault(key.rsplit(" ", 1)[0], [0.0, 0.0, 0.0, 0.0, 0, 0, []])
+        group[0] = max(group[0], abs(r["peak_n"] / o["peak_n"] - 1.0))
+        group[1] = max(group[1], abs(r["kick_rpm"] / o["kick_rpm"] - 1.0))
+        group[2] = max(group[2], 1e3 * abs(r["time_s"] - o["time_s"]))
+        group[3] = max(group[3], 1e3 * abs(r["friction_j"] - o["friction_j"]))
+        group[4] += int(r["engine_reversals"]) if r["engine_reversals"] == r["engine_reversals"] else 0
+        group[5] += int(r["engine_sticks"]) if r["engine_sticks"] == r["engine_sticks"] else 0
+        if r["outcome"] != o["outcome"]:
+            group[6].append(f"{key}: {o['outcome']} -> {r['outcome']}")
+    for name, (peak, kick, time_ms, friction_mj, reversals, sticks, outcomes) in groups.items():
+        print(f"{name:22s} peak {peak:.2e}  kick {kick:.2e}  time {time_ms:7.3f} ms  friction {friction_mj:8.3f} mJ  "
+              f"reversals {reversals:3d}  sticks {sticks:2d}  {'; '.join(outcomes)}")
 
 
 if __name__ == "__main__":

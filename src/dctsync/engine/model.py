@@ -168,7 +168,6 @@ CONSTANT_FORCE, RAMP_FORCE, FIRST_ORDER_FORCE, TABLE_FORCE = 0, 1, 2, 3
  C_DOG_CONTACT_SEEN, C_CONE_DIRECTION) = range(16)
 C_RING_BLOCKED = 16  # phase II: the ring has reached its blocking position (slot 16 + 0 is free)
 C_ENTRY_TIME = 16  # C[16 + phase] = entry time of that phase (phases 1..7), -1 if never entered
-C_GUARD_OFFSET = 24  # C[24 + guard]: a guard armed on its boundary at the phase's entry is measured from there
 C_LANDING_ENERGY = 28  # largest kinetic energy lost in one landing of a sleeve tooth on a dog chamfer [J]
 C_LOCK_ENERGY = 29  # kinetic energy of the slip lost when the teeth lock [J]
 C_RING_IMPACT_ENERGY = 30  # kinetic energy of the sleeve stopped by the ring chamfers, ½ m v² [J]
@@ -206,13 +205,23 @@ C_RING_CONTACT = 48
 C_RING_PEAK_FORCE = 49
 C_RING_BOUNCES = 50
 C_RING_LANDINGS = 51
-N_CONTEXT = 52
+# The compliant dog contact's sliding (docs/engine.md, "Compliant dog-tooth contact"): +1 while the tooth tip slides
+# along the flank as in the rigid VI (the chamfer friction of P_A_DOG, P_B_DOG), -1 while it slides back (the friction
+# reversed), 0 while the friction holds it (stuck); set at each landing and changed where the sliding velocity passes
+# zero or the stick ends (guard 4). The reversals and the sticks counted, and the drag at the stick's start [N m]
+# (guard 4 of a stuck tip reads it: the guards see no drag; the gear's speed is held while it sticks).
+C_SLIDE = 52
+C_SLIDE_REVERSALS = 53
+C_STICKS = 54
+C_STICK_DRAG = 55
+C_GUARD_OFFSET = 56  # C[56 + guard]: a guard armed on its boundary at the phase's entry is measured from there
+N_CONTEXT = 61
 
 MAX_APEX_CROSSINGS = 3
 #: At the time limit in speed matching, a net torque toward synchronism below this fraction of the
 #: cone torque means the drag has stalled the gear (reason 9) rather than merely slowed it.
 STALL_FRACTION = 0.01
-N_GUARDS = 4
+N_GUARDS = 5
 #: A guard within this time of its boundary at a phase's entry, at its entry rate, is on the boundary
 #: [s]: far above the event location (1e-12 s) and the drift of the integrated chamfer constraints
 #: (~1e-12 m at ~0.01 m/s), far below any time scale of the engagement (microseconds).
@@ -457,8 +466,18 @@ def rhs(phase, t, y, P, C, kind, dk, dc, params, on_idler, target_cone, scratch,
         out[SLIP_DRAG_INT] = slip * drag
     elif compliant:  # two degrees of freedom, coupled by the contact force only
         out[X] = y[V]
-        out[V] = (force - P[P_DAMPING] * y[V] - contact) / P[P_MASS]
-        out[OMEGA] = (C[C_DIRECTION] * P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG] * contact + drag) / P[P_INERTIA]
+        if C[C_SLIDE] > 0.0:
+            out[V] = (force - P[P_DAMPING] * y[V] - contact) / P[P_MASS]
+            out[OMEGA] = (C[C_DIRECTION] * P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG] * contact + drag) / P[P_INERTIA]
+        elif C[C_SLIDE] == 0.0:  # stuck: the friction force holding the sliding velocity is within mu F_n
+            free, per_force, _, normal, sin, cos = _stick_terms(t, y, P, C, drag)
+            held = free / per_force
+            out[V] = (force - P[P_DAMPING] * y[V] - normal * sin - held * cos) / P[P_MASS]
+            out[OMEGA] = (C[C_DIRECTION] * P[P_R_DOG] * (normal * cos - held * sin) + drag) / P[P_INERTIA]
+        else:  # the tip slides back along the flank: the friction reversed (the same normal force contact / a)
+            axial, torque = _backward_shares(P)
+            out[V] = (force - P[P_DAMPING] * y[V] - axial * contact) / P[P_MASS]
+            out[OMEGA] = (C[C_DIRECTION] * torque * contact + drag) / P[P_INERTIA]
     else:  # UNBLOCKING or rigid DOG_INDEXING: sleeve travel tied to the relative rotation
         if phase == UNBLOCKING:
             radius, tangent, a, b = P[P_R_RING], P[P_TAN_RING], P[P_A_RING], P[P_B_RING]
@@ -481,6 +500,7 @@ def guards(phase, t, y, P, C, out):
     out[1] = -1.0
     out[2] = -1.0
     out[3] = -1.0
+    out[4] = -1.0
     slip = y[OMEGA] - P[P_SLEEVE_SPEED]
     turned = y[THETA] - C[C_THETA_ENTRY]
     if phase == NEUTRAL:
@@ -509,6 +529,11 @@ def guards(phase, t, y, P, C, out):
         out[2] = C[C_Q_MIN] - q
         if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the largest compression, then the separation (or the settling)
             out[3] = _contact_guard(-_penetration_rate(y, P, C), -_penetration(y, P, C), t, C)
+            if C[C_SLIDE] != 0.0:  # the sliding velocity along the flank passes zero
+                out[4] = -C[C_SLIDE] * _slide_rate(y, P, C)
+            else:  # the stuck tip's friction reaches mu F_n
+                free, per_force, mu, normal, _, _ = _stick_terms(t, y, P, C, C[C_STICK_DRAG])
+                out[4] = abs(free) - mu * normal * per_force
     elif phase == ENGAGEMENT:
         out[1] = y[X] - C[C_X_END]
     for i in range(N_GUARDS):
@@ -555,6 +580,72 @@ def _penetration(y, P, C):
 def _penetration_rate(y, P, C):
     """Rate of :func:`_penetration` on the flank of ``C[C_DIRECTION]`` [m/s]: ``v - λ d slip``, ``λ = r/tan ζ``."""
     return y[V] - P[P_R_DOG] / P[P_TAN_DOG] * C[C_DIRECTION] * (y[OMEGA] - P[P_SLEEVE_SPEED])
+
+
+@numba.njit(cache=True)
+def _dog_sin_cos(P):
+    """(sin ζ, cos ζ) of the dog chamfer angle ζ (from ``P[P_TAN_DOG]``)."""
+    cos = 1.0 / np.sqrt(1.0 + P[P_TAN_DOG] * P[P_TAN_DOG])
+    return P[P_TAN_DOG] * cos, cos
+
+
+@numba.njit(cache=True)
+def _slide_rate(y, P, C):
+    """Sliding velocity of the sleeve tooth tip along the dog-chamfer flank of ``C[C_DIRECTION]``, relative to the
+    gear [m/s]: ``u = v cos ζ + r d slip sin ζ``, positive in the rigid VI's sliding (``v = λ d slip``), whose
+    friction ``P[P_A_DOG]``, ``P[P_B_DOG]`` hold (the normal rate is ``δ' sin ζ``)."""
+    sin, cos = _dog_sin_cos(P)
+    return y[V] * cos + P[P_R_DOG] * C[C_DIRECTION] * (y[OMEGA] - P[P_SLEEVE_SPEED]) * sin
+
+
+@numba.njit(cache=True)
+def _backward_shares(P):
+    """(axial force, gear torque [m]) per :func:`dog_contact_force` while the tip slides back along the flank.
+
+    The contact's normal force is ``F_n = N / a`` (``a = sin ζ + μ cos ζ``, ``b = cos ζ - μ sin ζ``, the forward
+    sliding's); sliding back, the friction ``μ F_n`` turns round: the axial force is ``F_n (sin ζ - μ cos ζ)``, the
+    torque ``r F_n (cos ζ + μ sin ζ)``, i.e. ``(2 sin ζ - a) / a`` and ``r (2 cos ζ - b) / a`` of N.
+    """
+    sin, cos = _dog_sin_cos(P)
+    return (2.0 * sin - P[P_A_DOG]) / P[P_A_DOG], P[P_R_DOG] * (2.0 * cos - P[P_B_DOG]) / P[P_A_DOG]
+
+
+@numba.njit(cache=True)
+def _dog_inverse_mass(P, C):
+    """1/m_eff of the dog contact's penetration [1/kg]: ``1/m + λ κ / I`` sliding forward, with the reversed
+    friction's shares (:func:`_backward_shares`) sliding back."""
+    lever = P[P_R_DOG] / P[P_TAN_DOG]
+    if C[C_SLIDE] >= 0.0:  # (stuck: the forward sliding's, an estimate for the settling time)
+        return 1.0 / P[P_MASS] + lever * (P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG]) / P[P_INERTIA]
+    axial, torque = _backward_shares(P)
+    return axial / P[P_MASS] + lever * torque / P[P_INERTIA]
+
+
+@numba.njit(cache=True)
+def _stick_terms(t, y, P, C, drag):
+    """(A [m/s²], K [1/kg], μ, F_n [N], sin ζ, cos ζ): what decides whether the chamfer friction holds the tooth tip.
+
+    In the flank's frame the sleeve (mass m, axial) and the gear (``M = I / r²`` along the circumference) meet at
+    the tip; without friction the tip's tangential acceleration is
+    ``A = cos ζ (F - c_s v - F_n sin ζ) / m + sin ζ (F_n cos ζ + d D / r) / M`` (``drag`` D [N m]); a tangential
+    force T changes it by ``-T K``, ``K = cos² ζ / m + sin² ζ / M``. Coulomb friction holds the tip iff
+    ``|A| <= μ F_n K`` (``F_n > 0``), with the force ``T = A / K``; F_n is the normal force ``N / a``.
+    """
+    sin, cos = _dog_sin_cos(P)
+    normal = dog_contact_force(y, P, C) / P[P_A_DOG]
+    mu = (P[P_A_DOG] - sin) / cos
+    radius = P[P_R_DOG]
+    gear = P[P_INERTIA] / (radius * radius)
+    axial = P[P_FORCE] * force_fraction(t, P) - P[P_DAMPING] * y[V]
+    free = cos * (axial - normal * sin) / P[P_MASS] + sin * (normal * cos + C[C_DIRECTION] * drag / radius) / gear
+    return free, cos * cos / P[P_MASS] + sin * sin / gear, mu, normal, sin, cos
+
+
+@numba.njit(cache=True)
+def _sticks(t, y, P, C, drag):
+    """Whether the chamfer friction holds the tooth tip where its sliding velocity is zero (:func:`_stick_terms`)."""
+    free, per_force, mu, normal, _, _ = _stick_terms(t, y, P, C, drag)
+    return normal > 0.0 and abs(free) <= mu * normal * per_force
 
 
 @numba.njit(cache=True)
@@ -635,6 +726,7 @@ def _land_on_dog_teeth(t, y, P, C):
     if np.isnan(C[C_DOG_IMPULSE]):
         C[C_DOG_IMPULSE] = 0.0
     if P[P_DOG_STIFFNESS] > 0.0:  # compliant: the tooth touches down; the contact force takes it from here
+        C[C_SLIDE] = 1.0 if _slide_rate(y, P, C) >= 0.0 else -1.0  # (a gear that turns away from the gap: back)
         C[C_COMPRESSING] = 1.0
         C[C_RESOLVING] = 1.0
         C[C_STEP_CAP] = P[P_DOG_MAX_STEP]
@@ -710,9 +802,7 @@ def _compliant_contact_event(guard, t, y, P, C):
         _record_kick(y[OMEGA] - C[C_KICK_START_SPEED], C)
         if guard == 3:
             C[C_COMPRESSING] = 0.0
-            lever = P[P_R_DOG] / P[P_TAN_DOG]
-            ratio = P[P_R_DOG] * P[P_B_DOG] / P[P_A_DOG]
-            C[C_SETTLE_TIME] = _settle_time(t, P[P_DOG_DAMPING], 1.0 / P[P_MASS] + lever * ratio / P[P_INERTIA])
+            C[C_SETTLE_TIME] = _settle_time(t, P[P_DOG_DAMPING], _dog_inverse_mass(P, C))
             return _go_on_in_contact(t, y, P, C)
     C[C_COMPRESSING] = 0.0
     if guard == 3 and C[C_RESOLVING] != 0.0 and t - C[C_SETTLE_TIME] >= -_penetration(y, P, C):
@@ -724,6 +814,37 @@ def _compliant_contact_event(guard, t, y, P, C):
         C[C_IN_BOUNCE] = 1.0
         return _enter(TO_DOG, t, y, C)
     return -1
+
+
+@numba.njit(cache=True)
+def _hold_tip(y, P, C):
+    """Put the sliding velocity at exactly zero where a stick starts or ends (the located event leaves it ~1e-10 m/s
+    past zero, on the side a new slide's guard would take for a crossing): the sleeve's speed moves by as much."""
+    y[V] = -P[P_R_DOG] * C[C_DIRECTION] * (y[OMEGA] - P[P_SLEEVE_SPEED]) * P[P_TAN_DOG]
+
+
+@numba.njit(cache=True)
+def _slide_reversal(t, y, P, C, drag):
+    """Guard 4 of the compliant dog contact: the tooth tip's sliding velocity along the flank is zero; the next phase.
+
+    Where the chamfer friction can hold the tip (:func:`_sticks`) it sticks (``C[C_SLIDE] = 0``: the rhs holds its
+    sliding velocity with the friction force the motion needs) until that force reaches μ F_n (guard 4 again), then
+    slides the way the forces push it; else the tip slides on the other way, its friction reversed. VI is re-entered
+    in contact with the flank's travel measured from here.
+    """
+    if C[C_SLIDE] == 0.0:  # the stick ends: the tip slides the way the forces push it
+        free, _, _, _, _, _ = _stick_terms(t, y, P, C, drag)
+        C[C_SLIDE] = 1.0 if free >= 0.0 else -1.0
+        _hold_tip(y, P, C)
+    elif _sticks(t, y, P, C, drag):
+        C[C_SLIDE] = 0.0
+        C[C_STICKS] += 1.0
+        C[C_STICK_DRAG] = drag
+        _hold_tip(y, P, C)
+    else:
+        C[C_SLIDE] = -C[C_SLIDE]
+        C[C_SLIDE_REVERSALS] += 1.0
+    return _go_on_in_contact(t, y, P, C)
 
 
 @numba.njit(cache=True)
@@ -1037,6 +1158,10 @@ def _take(phase, guard, t, y, P, C, kind, dk, dc, params, on_idler, target_cone,
         return _land_on_dog_teeth(t, y, P, C)
     if phase == DOG_INDEXING:
         C[C_MAX_SLIP_AFTER] = max(C[C_MAX_SLIP_AFTER], abs(slip))
+        if guard == 4:  # the tip's sliding velocity along the flank passed zero: it slides on the other way or sticks
+            cone, _ = cone_and_index(phase, P, C, fraction, slip)
+            drag = drag_torque_call(y[OMEGA], cone, True, film, P, kind, dk, dc, params, on_idler, target_cone, scratch)
+            return _slide_reversal(t, y, P, C, drag)
         if P[P_DOG_STIFFNESS] > 0.0 and guard != 0:
             nxt = _compliant_contact_event(guard, t, y, P, C)
             if nxt >= 0:
