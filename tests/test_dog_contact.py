@@ -15,6 +15,7 @@ from contact_oscillator import oscillator_peak
 
 from dctsync.engine import compiled
 from dctsync.engine import model as hybrid
+from dctsync.engine import reference as reference_engine
 from dctsync.reflection import RPM, build_drag_model
 from dctsync.shift import RTOL, shift_parameters, simulate_shift
 from dctsync.synchroniser import restitution_damping_ratio
@@ -45,14 +46,15 @@ def run(reference):
     return simulate
 
 
-def _engine_run(transmission, dog_alignment=0.4, sleeve_force_n=None):
-    """A recorded compiled run of the 4-3 at a constant drag and no sleeve damping: ``(P, C, times, states, phases)``."""
+def _engine_run(transmission, dog_alignment=0.4, sleeve_force_n=None, engine="compiled"):
+    """A recorded run of the 4-3 at a constant drag and no sleeve damping: ``(P, C, times, states, phases)``."""
     transmission = transmission.with_values({"actuator.sleeve_damping_n_s_m": 0.0})
     model = build_drag_model(transmission, 3, 4, SLEEVE, 40.0)
     P = shift_parameters(transmission, 3, SLEEVE, dog_alignment=dog_alignment, drag=DRAG, sleeve_force_n=sleeve_force_n)
     atol = hybrid.absolute_tolerances(SLEEVE, 0.5 * P[hybrid.P_INERTIA] * (START - SLEEVE) ** 2)
-    outcome, C, _, times, states, phases, n = compiled.simulate(START, P, model.arrays, RTOL["compiled"], atol, True,
-                                                                20_000)
+    integrator = compiled if engine == "compiled" else reference_engine
+    outcome, C, _, times, states, phases, n = integrator.simulate(START, P, model.arrays, RTOL[engine], atol, True,
+                                                                  20_000)
     assert hybrid.OUTCOMES[int(outcome)] == "engaged"
     return P, C, times[:n], states[:n], phases[:n]
 
@@ -138,8 +140,13 @@ def test_restitution_limits(run):
 def test_the_first_bounce_leaves_at_the_closed_form_speed(reference, restitution):
     """The separation is a located event where the penetration returns to zero; the tooth leaves at the rate of the
     forced oscillator's solution there: ``-v0`` exactly for e = 1 (the undamped motion about the static
-    penetration is symmetric), and the closed form's (found on the exact solution) for e = 0.5."""
-    transmission = _compliant(reference, dog_contact_stiffness_n_um=1e3, dog_contact_restitution=restitution)
+    penetration is symmetric), and the closed form's (found on the exact solution) for e = 0.5. On frictionless
+    chamfers: with friction the tip's sliding along the flank reverses in the rebound, and the friction with it (the
+    closed form's constant κ holds only up to there; measured with μ = 0.1: -1.662 instead of -1.701 m/s at e = 1)."""
+    with_friction = _engine_run(_compliant(reference, dog_contact_stiffness_n_um=1e3, dog_contact_restitution=1.0))[1]
+    assert with_friction[hybrid.C_SLIDE_REVERSALS] > 0.0
+    transmission = _compliant(reference, dog_contact_stiffness_n_um=1e3, dog_contact_restitution=restitution,
+                              dog_chamfer_friction=0.0)
     P, C, times, states, phases = _engine_run(transmission)
     first = int(np.flatnonzero(phases == hybrid.DOG_INDEXING)[0])
     leave = first + int(np.argmin(phases[first:] == hybrid.DOG_INDEXING)) - 1  # the last row of the first contact
@@ -251,6 +258,90 @@ def test_energy_balances_with_the_contact_dissipation(reference, restitution, fr
         assert dissipated > 0.0 and abs(balance) < 2e-3 * dissipated
 
 
+#: An alignment past the apex (flank d = -1) onto which the gear, slower than the sleeve, lands turning away from the
+#: gap: the tip slides back along the flank after the first bounce, sticks twice and slides forward once the contact
+#: torque has turned the gear round (measured: 7 reversals, 2 sticks at the constant drag of _engine_run, e = 0.5).
+BACK_SLIDE_ALIGNMENT = 0.65
+
+
+def _sliding(P, C, states, rows):
+    """(u [m/s], F_n [N], δ [m], δ' [m/s]) at ``rows`` of a run in contact: the tip's sliding velocity along the flank
+    (model._slide_rate), the normal force N / a and the axial penetration and its rate."""
+    u, normal, delta, rate = (np.zeros(rows.size) for _ in range(4))
+    lever = P[hybrid.P_R_DOG] / P[hybrid.P_TAN_DOG]
+    for j, row in enumerate(rows):
+        y = np.ascontiguousarray(states[row])
+        u[j] = hybrid._slide_rate(y, P, C)
+        delta[j] = hybrid._penetration(y, P, C)
+        rate[j] = y[hybrid.V] - lever * C[hybrid.C_DIRECTION] * (y[hybrid.OMEGA] - SLEEVE)
+        normal[j] = hybrid.dog_contact_force(y, P, C) / P[hybrid.P_A_DOG]
+    return u, normal, delta, rate
+
+
+def test_the_chamfer_friction_follows_the_sliding_direction_and_energy_balances(reference):
+    """The tip's sliding velocity along the flank u changes sign inside the contacts (a gear landing turned away from
+    the gap, the rebound): the friction dissipates ``μ F_n |u|`` in every direction, 0 while stuck. From the first
+    touch-down to the lock ``ΔE_kin + (sin ζ/a) ½ k δ² = ∫ F v + ∫ D slip - (sin ζ/a) ∫ c δ'² - ∫ μ F_n |u|`` (the
+    normal law's spring and damper: F_n = N/a on the normal penetration δ sin ζ), within 2e-3 of the dissipation; the
+    fixed direction's friction term ``∫ μ F_n u`` misses it by more than 10 times that."""
+    P, C, times, states, phases = _engine_run(_compliant(reference), dog_alignment=BACK_SLIDE_ALIGNMENT)
+    assert C[hybrid.C_SLIDE_REVERSALS] >= 2.0 and C[hybrid.C_STICKS] >= 1.0
+    rows = np.flatnonzero((phases == hybrid.DOG_INDEXING) | (phases == hybrid.TO_DOG))
+    rows = rows[rows >= int(np.flatnonzero(phases == hybrid.DOG_INDEXING)[0])]
+    touching = phases[rows] == hybrid.DOG_INDEXING
+    u, normal, delta, rate = _sliding(P, C, states, rows)
+    u, normal, delta, rate = (np.where(touching, q, 0.0) for q in (u, normal, delta, rate))
+    assert u.min() < -0.05 and u.max() > 0.05  # both ways, at speeds far above the event location
+    sin, cos = hybrid._dog_sin_cos(P)
+    share = sin / P[hybrid.P_A_DOG]
+    mu = (P[hybrid.P_A_DOG] - sin) / cos
+    k, c, m, inertia = P[hybrid.P_DOG_STIFFNESS], P[hybrid.P_DOG_DAMPING], P[hybrid.P_MASS], P[hybrid.P_INERTIA]
+    t, v, slip = times[rows], states[rows, hybrid.V], states[rows, hybrid.OMEGA] - SLEEVE
+    supplied = np.trapezoid(P[hybrid.P_FORCE] * v + DRAG * slip, t)
+    damper = share * np.trapezoid(c * rate ** 2, t)
+    friction = np.trapezoid(mu * normal * np.abs(u), t)
+    fixed = np.trapezoid(mu * normal * u, t)
+    kinetic = 0.5 * m * (v[-1] ** 2 - v[0] ** 2) + 0.5 * inertia * (slip[-1] ** 2 - slip[0] ** 2)
+    balance = kinetic + share * 0.5 * k * delta[-1] ** 2 - (supplied - damper - friction)
+    assert phases[rows[-1] + 1] == hybrid.ENGAGEMENT and friction > 0.0
+    assert abs(balance) < 2e-3 * (damper + friction)
+    assert abs(fixed - friction) > 10 * 2e-3 * (damper + friction)
+
+
+def test_the_tip_sticks_while_the_friction_holds_it(reference):
+    """While stuck (u held at zero, its start and end located events) the tangential force the motion needs,
+    ``A / K`` (model._stick_terms), is within ``μ F_n``; the stick ends where it reaches ``μ F_n`` (1e-6 of it, the
+    event's location), and the sleeve and the gear still move along the flank's normal (the spring's oscillation)."""
+    P, C, times, states, phases = _engine_run(_compliant(reference), dog_alignment=BACK_SLIDE_ALIGNMENT)
+    rows = np.flatnonzero(phases == hybrid.DOG_INDEXING)
+    u, normal, _, rate = _sliding(P, C, states, rows)
+    stuck = np.abs(u) < 1e-12
+    assert stuck.sum() >= 10 and np.abs(rate[stuck]).max() > 1e-3
+    margins = []
+    for j in np.flatnonzero(stuck):
+        y = np.ascontiguousarray(states[rows[j]])
+        free, per_force, mu, force, _, _ = hybrid._stick_terms(times[rows[j]], y, P, C, DRAG)
+        margins.append(abs(free / per_force) / (mu * force))
+    margins = np.array(margins)
+    assert margins.max() <= 1.0 + 1e-6
+    ends = np.flatnonzero(stuck[:-1] & ~stuck[1:])  # the last stuck row of each stick (its end event's state)
+    assert ends.size == C[hybrid.C_STICKS] and np.all(margins[np.searchsorted(np.flatnonzero(stuck), ends)] > 1 - 1e-6)
+
+
+def test_the_engines_agree_where_the_tip_slides_back_and_sticks(reference):
+    """Reversals and sticks counted alike, the engagement within 1e-6 s, the impulse and the kick within 1e-5, the
+    peak force (sampled at each engine's steps) within 1e-3."""
+    runs = [_engine_run(_compliant(reference), dog_alignment=BACK_SLIDE_ALIGNMENT, engine=engine)[1]
+            for engine in ("compiled", "reference")]
+    fast, slow = runs
+    for slot in (hybrid.C_SLIDE_REVERSALS, hybrid.C_STICKS, hybrid.C_DOG_LANDINGS, hybrid.C_DOG_BOUNCES):
+        assert fast[slot] == slow[slot] > 0.0
+    assert fast[hybrid.C_END_TIME] == pytest.approx(slow[hybrid.C_END_TIME], abs=1e-6)
+    for slot in (hybrid.C_DOG_IMPULSE, hybrid.C_DOG_KICK):
+        assert fast[slot] == pytest.approx(slow[slot], rel=1e-5)
+    assert fast[hybrid.C_DOG_PEAK_FORCE] == pytest.approx(slow[hybrid.C_DOG_PEAK_FORCE], rel=1e-3)
+
+
 def test_compiled_and_reference_engines_agree(run):
     """Event times within 1e-6 s, metrics within 1e-5; the force peak, sampled at each engine's steps (at most 1/100
     of the contact period), within 1e-3."""
@@ -306,7 +397,12 @@ def test_a_long_slide_at_high_stiffness_engages_the_step_capped_only_while_the_i
     deepest = int(np.argmax(penetration))
     rates = np.array([states[i, hybrid.V] - lever * _flank_direction(states[i], P, C) * (states[i, hybrid.OMEGA] - SLEEVE)
                       for i in contact])
-    # the located settling: the time of the largest compression plus SETTLE_DECAY_TIMES decay times 2 m_eff / c
+    # the located settling: the time of the largest compression plus SETTLE_DECAY_TIMES decay times 2 m_eff / c, m_eff
+    # that of the sliding direction there (the gear lands turning away from the gap: the tip slides back at first)
+    sliding = C.copy()
+    sliding[hybrid.C_SLIDE] = np.sign(hybrid._slide_rate(np.ascontiguousarray(states[contact[deepest]]), P, C))
+    assert sliding[hybrid.C_SLIDE] == -1.0 and C[hybrid.C_SLIDE_REVERSALS] > 0.0
+    mass = 1.0 / hybrid._dog_inverse_mass(P, sliding)
     settle = times[contact[deepest]] + hybrid.SETTLE_DECAY_TIMES * 2.0 * mass / P[hybrid.P_DOG_DAMPING]
     at = int(np.argmin(np.abs(times[contact] - settle)))
     assert times[contact[at]] == pytest.approx(settle, abs=1e-9)

@@ -816,11 +816,18 @@ def _compliant_contact_event(guard, t, y, P, C):
     return -1
 
 
+#: The sliding velocity a slide starts with where a stick ends [m/s]: above the ~1e-10 m/s a located event leaves, so
+#: that the new slide's guard starts inside its boundary (the stick's guard reads the drag of the stick's start, and
+#: the slide's rate may point back by as little as the drag moved since); 1e-9 m s of momentum on a 1 kg sleeve.
+SLIDE_START_SPEED = 1e-9
+
+
 @numba.njit(cache=True)
-def _hold_tip(y, P, C):
-    """Put the sliding velocity at exactly zero where a stick starts or ends (the located event leaves it ~1e-10 m/s
-    past zero, on the side a new slide's guard would take for a crossing): the sleeve's speed moves by as much."""
-    y[V] = -P[P_R_DOG] * C[C_DIRECTION] * (y[OMEGA] - P[P_SLEEVE_SPEED]) * P[P_TAN_DOG]
+def _hold_tip(y, P, C, speed):
+    """Set the tip's sliding velocity along the flank to ``speed`` [m/s] where a stick starts (0: the located event
+    leaves ~1e-10 m/s) or ends, by the sleeve's speed: ``v = u / cos ζ - r d slip tan ζ``."""
+    _, cos = _dog_sin_cos(P)
+    y[V] = speed / cos - P[P_R_DOG] * C[C_DIRECTION] * (y[OMEGA] - P[P_SLEEVE_SPEED]) * P[P_TAN_DOG]
 
 
 @numba.njit(cache=True)
@@ -835,12 +842,12 @@ def _slide_reversal(t, y, P, C, drag):
     if C[C_SLIDE] == 0.0:  # the stick ends: the tip slides the way the forces push it
         free, _, _, _, _, _ = _stick_terms(t, y, P, C, drag)
         C[C_SLIDE] = 1.0 if free >= 0.0 else -1.0
-        _hold_tip(y, P, C)
+        _hold_tip(y, P, C, C[C_SLIDE] * SLIDE_START_SPEED)
     elif _sticks(t, y, P, C, drag):
         C[C_SLIDE] = 0.0
         C[C_STICKS] += 1.0
         C[C_STICK_DRAG] = drag
-        _hold_tip(y, P, C)
+        _hold_tip(y, P, C, 0.0)
     else:
         C[C_SLIDE] = -C[C_SLIDE]
         C[C_SLIDE_REVERSALS] += 1.0
