@@ -1,22 +1,25 @@
 """The sliding direction of a compliant dog contact: does the tooth tip's velocity along the flank reverse? (issue 24)
 
-The compliant dog contact (docs/engine.md, "Compliant dog-tooth contact") fixes the chamfer friction's direction at
-each landing: the flank's sliding direction of the rigid VI (the torque per axial force ``κ = r b/a``). The tip's
-velocity along the flank, relative to the gear, is ``u = v cos ζ + r d slip sin ζ`` (``v`` the sleeve's speed, ``d``
-the flank's direction, ``slip`` the gear's speed over the sleeve's; its normal part is ``δ' sin ζ``), positive in
-the rigid VI's sliding. Where ``u < 0`` Coulomb friction would act the other way (or the tip would stick) and the
-fixed direction makes the friction do work instead of dissipating it.
+The tip's velocity along the flank, relative to the gear, is ``u = v cos ζ + r d slip sin ζ`` (``v`` the sleeve's
+speed, ``d`` the flank's direction, ``slip`` the gear's speed over the sleeve's; its normal part is ``δ' sin ζ``),
+positive in the rigid VI's sliding. The engine's chamfer friction follows its sign and the tip sticks where the
+friction can hold it (docs/engine.md, "Sliding direction and stick"); an engine that fixed the direction at each
+landing (the one before, run from its own source tree: it has no ``C_SLIDE``) made the friction do work where
+``u < 0``.
 
 For each shift, temperature, stiffness and restitution this prints, over the dog alignments, the landings (and
 those with u < 0 at the touch-down), the contacts in which u changes sign, the longest time with u < 0 inside one
-contact, the least u over the contact's speed scale ``max |u|``, and the friction's work at u < 0 (``μ |F_n| u``,
-the fixed direction's error on the energy balance's chamfer-friction term) as a share of the friction's whole.
-The steps inside a contact are at most 1/100 of its period while its impact is resolved, so a reversal lasting
-longer than a few of them cannot fall between two rows.
+contact, the least u over the contact's speed scale ``max |u|``, the friction's work at u < 0 as a share of its
+whole (generated, not dissipated, where the direction is fixed) and the largest stick ratio ``μ F_n K / |A|`` at a
+sign change of u (at least 1: the friction holds the tip). The steps inside a contact are at most 1/100 of its period
+while its impact is resolved, so a reversal lasting longer than a few of them cannot fall between two rows.
+``--save`` keeps every case's figures, ``--compare`` prints the metrics' largest changes against a saved run (the
+second-bump peak, the speed kick, the engagement time, the energy balance's chamfer-friction term) and the engine's
+reversals and sticks.
 
     python benchmarks/dog_slide_direction.py [--shifts 4-3 3-4 2-1] [--temperatures 0 40]
                                              [--alignments 0.05 0.15 ... 0.95] [--stiffness default 50]
-                                             [--restitution 0 0.5 1] [--engine compiled]
+                                             [--restitution 0 0.5 1] [--engine compiled] [--save F] [--compare F]
 """
 
 from __future__ import annotations
@@ -113,12 +116,18 @@ def measure(transmission, shift, temperature_c, alignment, engine):
         negative = uc < 0.0
         if negative.any() and tc.size > 1:  # the time with u < 0, by the rows' intervals
             longest = max(longest, float(np.sum(np.diff(tc)[negative[:-1]])))
-    power = mu * np.abs(normal) * u  # the fixed direction's friction power: dissipates only where u > 0
-    whole = np.trapezoid(np.abs(power), t) if t.size > 1 else 0.0
-    wrong = np.trapezoid(np.where(u < 0.0, -power, 0.0), t) if t.size > 1 else 0.0
     follows = hasattr(hybrid, "C_SLIDE")  # an engine whose friction follows the sliding direction
-    # the energy balance's chamfer-friction term as the engine has it: mu F_n u, its sign the engine's direction's
-    friction_j = float(np.trapezoid(mu * normal * (np.abs(u) if follows else u), t)) if t.size > 1 else 0.0
+    whole = wrong = friction_j = 0.0
+    for index in np.unique(contact):  # each contact on its own rows (not across the flights between them)
+        inside = contact == index
+        if inside.sum() < 2:
+            continue
+        tc, uc, nc = t[inside], u[inside], normal[inside]
+        power = mu * np.abs(nc) * uc  # the fixed direction's friction power: dissipates only where u > 0
+        whole += np.trapezoid(np.abs(power), tc)
+        wrong += np.trapezoid(np.where(uc < 0.0, -power, 0.0), tc)
+        # the energy balance's chamfer-friction term as the engine has it: mu F_n u, signed by the engine's direction
+        friction_j += float(np.trapezoid(mu * nc * (np.abs(uc) if follows else uc), tc))
     return {"outcome": hybrid.OUTCOMES[int(outcome)], "landings": int(C[hybrid.C_DOG_LANDINGS]),
             "landing_negative": landing_negative, "reversals": reversals, "longest_s": longest,
             "stick": stick, "friction_j": friction_j, "time_s": C[hybrid.C_END_TIME],
