@@ -449,3 +449,27 @@ def test_the_trace_and_the_plot_show_the_second_bump(reference, tmp_path):
     figure = engagement_figure(result)
     figure.savefig(tmp_path / "shift.png")
     assert (tmp_path / "shift.png").stat().st_size > 0
+
+
+def test_the_trace_follows_the_sliding_direction(reference):
+    """The trace's contact force and index torque in VI are those of the tip's sliding at the row: where it slides
+    back (u < 0) ``F_n (sin ζ - μ cos ζ)`` and ``r F_n (cos ζ + μ sin ζ)``, forward ``N`` and ``κ N`` (1e-6 of the
+    peak; the force is the sleeve's own balance, the model's rhs at the row)."""
+    result = simulate_shift(_compliant(reference), "4-3", 40.0, dog_alignment=BACK_SLIDE_ALIGNMENT)
+    trace = result.trace
+    P = shift_parameters(_compliant(reference), 3, SLEEVE, dog_alignment=BACK_SLIDE_ALIGNMENT)
+    sin, cos = hybrid._dog_sin_cos(P)
+    a, b, r = P[hybrid.P_A_DOG], P[hybrid.P_B_DOG], P[hybrid.P_R_DOG]
+    mu = (a - sin) / cos
+    rows = np.flatnonzero(trace["phase"].to_numpy() == "VI")
+    speed = trace["target_speed_rpm"].to_numpy()[rows] * RPM - SLEEVE
+    velocity = trace["sleeve_velocity_m_s"].to_numpy()[rows]
+    u = velocity * cos + r * -1.0 * speed * sin  # the flank past the apex: d = -1
+    force = trace["sleeve_contact_force_n"].to_numpy()[rows]
+    torque = trace["index_torque_nm"].to_numpy()[rows]
+    back, forward = u < -1e-6, u > 1e-6
+    assert back.sum() > 10 and forward.sum() > 10
+    scale = np.abs(force).max()
+    normal_back = force[back] / (sin - mu * cos)
+    assert np.abs(torque[back] - r * (cos + mu * sin) * normal_back).max() < 1e-6 * scale * r
+    assert np.abs(torque[forward] - r * b / a * force[forward]).max() < 1e-6 * scale * r

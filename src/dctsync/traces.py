@@ -96,14 +96,17 @@ def resample_trace(trace, events, dt_s: float):
 
 
 def _contact_forces(model, P, C, times, states, phases):
-    """The chamfers' axial force on the sleeve at each recorded row [N] (:func:`hybrid.sleeve_contact_force`).
+    """The chamfers' axial force on the sleeve at each recorded row [N] (:func:`hybrid.sleeve_contact_force`), and the
+    compliant dog contact's torque on the gear [N m] (0 elsewhere).
 
     The sleeve's acceleration is the model's own right-hand side at the row, with the chamfer flank of
     the row: in IV the cone's direction (fixed at III's end), in VI the sign of ``v · slip`` (the flank
     constraint ``v = direction · lambda · slip`` holds from each landing on), or with a compliant contact the
-    flank under the tooth tip.
+    flank under the tooth tip and the tip's sliding there: the sign of its sliding velocity, stuck where that is
+    held at zero (below 1e-12 m/s; a slide starts at ``hybrid.SLIDE_START_SPEED``).
     """
     forces = np.zeros(times.size)
+    torques = np.zeros(times.size)
     context = C.copy()
     rate = np.empty(hybrid.N_STATE)
     scratch = np.empty(model.kind.size)
@@ -116,12 +119,19 @@ def _contact_forces(model, P, C, times, states, phases):
             context[hybrid.C_DIRECTION] = C[hybrid.C_CONE_DIRECTION]
         elif phase == hybrid.DOG_INDEXING and P[hybrid.P_DOG_STIFFNESS] > 0.0:  # compliant: the flank under the tip
             context[hybrid.C_DIRECTION] = 1.0 if hybrid._alignment(y, P, C) < 0.5 else -1.0
+            sliding = hybrid._slide_rate(y, P, context)
+            context[hybrid.C_SLIDE] = 0.0 if abs(sliding) < 1e-12 else np.sign(sliding)
         elif phase == hybrid.DOG_INDEXING:
             along = y[hybrid.V] * (y[hybrid.OMEGA] - P[hybrid.P_SLEEVE_SPEED])
             context[hybrid.C_DIRECTION] = np.sign(along) if along != 0.0 else C[hybrid.C_DIRECTION]
-        hybrid.rhs(phase, times[row], y, P, context, *model.arrays, scratch, rate)
+        drag = hybrid.rhs(phase, times[row], y, P, context, *model.arrays, scratch, rate)
         forces[row] = hybrid.sleeve_contact_force(phase, times[row], y, rate, P)
-    return forces
+        if phase == hybrid.DOG_INDEXING and P[hybrid.P_DOG_STIFFNESS] > 0.0:
+            if context[hybrid.C_SLIDE] > 0.0:  # sliding forward: kappa N
+                torques[row] = P[hybrid.P_R_DOG] * P[hybrid.P_B_DOG] / P[hybrid.P_A_DOG] * forces[row]
+            else:  # back or stuck: the gear's own balance
+                torques[row] = context[hybrid.C_DIRECTION] * (P[hybrid.P_INERTIA] * rate[hybrid.OMEGA] - drag)
+    return forces, torques
 
 
 def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=None):
@@ -142,7 +152,7 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
     fraction = np.array([hybrid.force_fraction(t, P) for t in integrated])
     cone = np.zeros(times.size)
     index = np.zeros(times.size)
-    contact_force = _contact_forces(model, P, C, integrated, states, phases)
+    contact_force, contact_torque = _contact_forces(model, P, C, integrated, states, phases)
     for phase in (hybrid.SPEED_MATCHING, hybrid.UNBLOCKING, hybrid.DOG_INDEXING):
         rows = phases == phase
         if phase == hybrid.SPEED_MATCHING:
@@ -156,8 +166,8 @@ def _trace(model, P, C, times, states, phases, constant_drag, clutch_columns=Non
         elif phase == hybrid.UNBLOCKING:
             index[rows] = P[hybrid.P_INDEX] * fraction[rows]
             cone[rows] = np.sign(C[hybrid.C_CONE_DIRECTION]) * index[rows]
-        elif P[hybrid.P_DOG_STIFFNESS] > 0.0:  # compliant: the torque of the contact force of the row
-            index[rows] = P[hybrid.P_R_DOG] * P[hybrid.P_B_DOG] / P[hybrid.P_A_DOG] * contact_force[rows]
+        elif P[hybrid.P_DOG_STIFFNESS] > 0.0:  # compliant: the contact's torque on the gear at the row (its sliding's)
+            index[rows] = contact_torque[rows]
         else:
             index[rows] = P[hybrid.P_DOG_INDEX] * fraction[rows]
     per_element = np.zeros((times.size, model.kind.size))
