@@ -30,8 +30,9 @@ def compliant(reference):
 
 
 def _loop(transmission, force, alignments=ALIGNMENTS, temperature_c=40.0):
-    runs = [simulate_shift(transmission, "4-3", temperature_c, sleeve_force_n=force, record=False, dog_alignment=a).metrics
-            for a in alignments]
+    # exact drag, as the sizing's kernel: a repeated case would otherwise switch to the surrogate after a few calls
+    runs = [simulate_shift(transmission, "4-3", temperature_c, sleeve_force_n=force, record=False, dog_alignment=a,
+                           surrogate=False).metrics for a in alignments]
     return (max(m["dog_peak_contact_force_n"] for m in runs), max(m["second_bump_ratio"] for m in runs),
             alignments[int(np.argmax([m["dog_peak_contact_force_n"] for m in runs]))])
 

@@ -189,9 +189,10 @@ class Synchroniser(_Section):
         "the default) or compliant (a spring-damper of ring_contact_stiffness_n_um and ring_contact_restitution: the "
         "first force peak, bounces; the cone is pressed by the contact force until it settles)."))
     ring_contact_stiffness_n_um: float | None = quantity(
-        1.0, 1.0e5, "N/µm", "Normal stiffness of the compliant ring-chamfer contact, all teeth together (derived "
+        10.0, 1.0e5, "N/µm", "Normal stiffness of the compliant ring-chamfer contact, all teeth together (derived "
         "from the teeth when omitted: 14 N/(mm µm) x dog_contact_height_mm x dog_teeth)",
-        "ISO 6336-1 single tooth-pair stiffness 14 N/(mm um) over 0.5-20 mm and 6-200 teeth, with margin",
+        "ISO 6336-1 single tooth-pair stiffness 14 N/(mm um) over 0.5-20 mm and 6-200 teeth, with margin; at least "
+        "10 N/um: softer, the sleeve's penetration under a few kN nears the chamfer's depth (about 1.4 mm on the reference)",
         default=None)
     ring_contact_restitution: float = quantity(0.0, 1.0, "", "Coefficient of restitution of the compliant "
                                                "ring-chamfer contact (1 elastic, 0 critically damped)",

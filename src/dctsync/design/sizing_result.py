@@ -139,7 +139,8 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
                 constant = resisting_drag(build_drag_model(sized, target, engaged, case.output_speed_rpm * RPM,
                                                            case.temperature_c), float(drag))
             result = simulate_shift(sized, case.shift, case.temperature_c, case.output_speed_rpm, drag=constant,
-                                    sleeve_force_n=force[problem.gear], record=False, time_limit_s=time_limit_s)
+                                    sleeve_force_n=force[problem.gear], record=False, time_limit_s=time_limit_s,
+                                    surrogate=False)  # exact, as the search's kernel: no call-order dependence
             metrics = dict(result.metrics)
             sync = sized.gear(problem.gear).synchroniser
             columns = {**{name: [value] for name, value in metrics.items()}, "outcome": [result.outcome],
@@ -214,7 +215,7 @@ def _worst_bump(sized, case, force, constant, time_limit_s, requirements, result
         return {}
     runs = [result.metrics if a == DOG_ALIGNMENT else simulate_shift(
         sized, case.shift, case.temperature_c, case.output_speed_rpm, drag=constant, sleeve_force_n=force, record=False,
-        time_limit_s=time_limit_s, dog_alignment=a).metrics for a in alignments]
+        time_limit_s=time_limit_s, dog_alignment=a, surrogate=False).metrics for a in alignments]
     peaks = np.array([m["dog_peak_contact_force_n"] for m in runs], dtype=float)
     ratios = np.array([m["second_bump_ratio"] for m in runs], dtype=float)
     landed = not np.isnan(peaks).all()

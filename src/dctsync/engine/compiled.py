@@ -285,7 +285,7 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 # derivative at the step's end (first-same-as-last), so a retake costs one step. Each try aims half
                 # the tolerance past the estimated crossing, and a step that ends past the crossing by at most
                 # EVENT_TIME_TOLERANCE is taken: the 4th-order estimate is usually that close already, so one retake
-                # locates most events; at most 60 retakes.
+                # locates most events; after 60 the step is taken to the bracket's end, past the zero.
                 guards(phase, t + length, y_new, P, C, g_work)
                 value = g_work[fired]
                 if value > 0.0:
@@ -293,10 +293,10 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                 else:
                     lo = length
                 attempts += 1
-                if hi - lo <= EVENT_TIME_TOLERANCE:
-                    if value > 0.0:
-                        break
-                    length = hi
+                if hi - lo <= EVENT_TIME_TOLERANCE or attempts >= 60:
+                    if value > 0.0 or attempts > 60:
+                        break  # this step ends past the zero (after the last retake: the bracket's end, stepped)
+                    length = hi  # bracketed, or out of retakes: step to the end known to lie past the zero
                 else:
                     probe = 1e-9 * h
                     for i in range(N_STATE):
@@ -309,8 +309,6 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
                     if not (lo < candidate < hi) and not (candidate == hi and value <= 0.0):
                         candidate = 0.5 * (lo + hi)
                     length = candidate
-                if attempts == 60:
-                    break
                 continue
             norm = _error_norm(y, y_new, error, rtol, atol, P[P_SLEEVE_SPEED], C[C_THETA_ENTRY])
             if norm <= 1.0:  # accepted (a NaN norm is not): an event inside it is located by retaking it

@@ -1280,13 +1280,13 @@ def observe(phase, t, y, dy, drag, P, C):
         pressing = fraction
         if C[C_RING_CONTACT] != 0.0:  # the compliant ring contact presses the cone
             force = ring_contact_force(y, P)
-            pressing = abs(force) / P[P_FORCE]
+            pressing = force / P[P_FORCE]  # signed, as rhs's cone and work integrand: the pull's power is negative
         else:  # the rigid III: the sleeve stands on the ring, which carries the actuator's force
             force = P[P_FORCE] * fraction
         if not force <= C[C_RING_PEAK_FORCE]:  # NaN before the first
             C[C_RING_PEAK_FORCE] = force
         slip = y[OMEGA] - P[P_SLEEVE_SPEED]
-        C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * pressing * friction_ratio(slip, pressing, P) * abs(slip))
+        C[C_PEAK_POWER] = max(C[C_PEAK_POWER], P[P_CONE] * pressing * friction_ratio(slip, abs(pressing), P) * abs(slip))
         if C[C_FILM_ROW] >= 0.0:  # the drag is not a function of the speed alone: the steps' largest
             C[C_PEAK_DRAG] = max(C[C_PEAK_DRAG], abs(drag))
     elif phase == DOG_INDEXING:
