@@ -13,7 +13,7 @@ import pytest
 from dctsync.cli import main
 from dctsync.reflection import RPM, build_drag_model
 from dctsync.shift import simulate_shift
-from dctsync.surrogate import BREAK_EVEN_USES, BREAK_EVEN_USES_FILM_IN_TIME
+from dctsync.surrogate import BREAK_EVEN_USES, break_even_uses
 from dctsync.sweep import Study, batch, load_results, run, runner, store
 from dctsync.sweep.study import METRIC_NAMES
 
@@ -50,14 +50,17 @@ def reference(steady_reference):
 
 def test_a_film_in_time_gets_a_surrogate_only_where_it_pays(builds):
     # The default reference carries its open clutch's film in time: its surrogate keeps that clutch exact and saves
-    # less of a run, so "auto" builds none for 12 runs a case (BREAK_EVEN_USES_FILM_IN_TIME); "on" builds one per case
-    # and chunk, within its bound of the exact sweep.
+    # less of a run, so "auto" builds none for fewer runs a case than break_even_uses of its model; "on" builds one
+    # per case and chunk, within its bound of the exact sweep.
     auto = Study.from_dict({**GRID, "transmission": "reference"})
     on = Study.from_dict({**GRID, "transmission": "reference", "design": {**GRID["design"], "drag_surrogate": "on"}})
     off = Study.from_dict({**GRID, "transmission": "reference", "design": {**GRID["design"], "drag_surrogate": "off"}})
+    for shift in auto.shift_list():
+        model = shift_model(auto, shift)
+        assert runner.runs_per_drag_case(auto) < break_even_uses(model) and not runner.uses_drag_surrogate(auto, model)
+        assert runner.uses_drag_surrogate(on, model)
     frame = runner.compute_chunk(runner.Job(auto, auto.load_transmission()), 0)
     assert frame["drag_surrogate_bound_nm"].isna().all() and builds == []
-    assert 12 < BREAK_EVEN_USES_FILM_IN_TIME
     approximate, exact = sweep(on), sweep(off)
     assert len(builds) == 6  # 4 cases cut by the chunks at 20 and 40: two of them in two chunks
     bound = approximate["drag_surrogate_bound_nm"].to_numpy()
@@ -70,6 +73,14 @@ def test_a_film_in_time_gets_a_surrogate_only_where_it_pays(builds):
         assert np.array_equal(np.isnan(a), np.isnan(b)), name
         ok = ~np.isnan(b)
         assert np.all(np.abs(a[ok] - b[ok]) <= relative * np.abs(b[ok]) + FLOOR), name
+
+
+def shift_model(study: Study, shift: str, temperature_c: float = 20.0):
+    """The drag model of one of the study's shifts (its transmission; the speed and oil do not change which
+    terms it has)."""
+    transmission = study.load_transmission()
+    engaged, target = transmission.shift_pair(shift)
+    return build_drag_model(transmission, target, engaged, 1500.0 * RPM, temperature_c)
 
 
 def grid_study(**design) -> Study:
@@ -97,7 +108,9 @@ def sweep(study: Study) -> pd.DataFrame:
 
 def test_a_grid_study_runs_on_the_surrogate_within_its_bound_of_the_exact_sweep(builds):
     auto, off = grid_study(), grid_study(drag_surrogate="off")
-    assert runner.runs_per_drag_case(auto) == 12 >= BREAK_EVEN_USES and runner.uses_drag_surrogate(auto)
+    assert runner.runs_per_drag_case(auto) == 12 >= BREAK_EVEN_USES
+    assert all(break_even_uses(shift_model(auto, s)) == BREAK_EVEN_USES and runner.uses_drag_surrogate(auto, shift_model(auto, s))
+               for s in auto.shift_list())
     approximate = sweep(auto)
     # 4 cases of 12 contiguous runs in chunks of 20 (cuts at 20 and 40): a build per case and chunk where the chunk
     # holds at least BREAK_EVEN_USES (8) of its runs; the 4 runs of the second and of the fourth case in chunk 1 are exact
@@ -163,7 +176,7 @@ def test_a_sweep_run_equals_simulate_shift_on_the_surrogate(reference):
 def test_a_random_design_and_off_build_none(builds):
     # Temperatures drawn from a range: every sample has its own drag table.
     random = Study.from_dict({**GRID, "factors": {**GRID["factors"], "temperature_c": {"low": 20.0, "high": 50.0}}})
-    assert runner.runs_per_drag_case(random) == 1 and not runner.uses_drag_surrogate(random)
+    assert runner.runs_per_drag_case(random) == 1 and not runner.uses_drag_surrogate(random, shift_model(random, "4-3"))
     assert sweep(random)["drag_surrogate_bound_nm"].isna().all()
     assert sweep(grid_study(drag_surrogate="off"))["drag_surrogate_bound_nm"].isna().all()
     assert builds == []

@@ -18,11 +18,12 @@ from dctsync.engine import model as hybrid
 from dctsync.reflection import (
     RPM,
     NoEquilibriumError,
+    ShiftDragModel,
     build_drag_model,
     solve_free_wheel,
 )
 from dctsync.shift import metrics_table
-from dctsync.surrogate import break_even_uses, should_use_surrogate
+from dctsync.surrogate import break_even_uses
 from dctsync.sweep import batch, drag_fields
 from dctsync.sweep.study import OPERATING_POINTS, SCALAR_FACTORS, Study
 from dctsync.thermal import thermal_metrics
@@ -123,20 +124,21 @@ def runs_per_drag_case(study: Study) -> int:
     return max(1, block // drawn)
 
 
-def uses_drag_surrogate(study: Study) -> bool:
-    """Whether the study's engines run on the drag surrogate of each case (``design.drag_surrogate``).
+def uses_drag_surrogate(study: Study, model: ShiftDragModel) -> bool:
+    """Whether the study's engines on ``model`` (one transmission variant and shift) run on the drag surrogate of
+    each case (``design.drag_surrogate``).
 
-    ``"auto"`` applies the rent-or-buy rule of :func:`dctsync.shift.simulate_shift`
-    (:func:`dctsync.surrogate.should_use_surrogate`) to :func:`runs_per_drag_case`, known before
-    anything runs: a build costs about :data:`dctsync.surrogate.BREAK_EVEN_USES` exact runs. Under
-    ``"auto"`` a case is then built only where a chunk holds as many of its runs as its build needs to pay
-    (:func:`dctsync.surrogate.break_even_uses`: more where the open clutch's film is in time, its term exact;
-    :func:`compute_chunk`). Both depend on the study alone (its chunk size included), so the table is
-    the same whatever the workers and however the run is interrupted and resumed.
+    ``"auto"`` applies the rent-or-buy rule of :func:`dctsync.shift.simulate_shift` to
+    :func:`runs_per_drag_case`, known before anything runs: a case's build pays from
+    :func:`dctsync.surrogate.break_even_uses` of ``model`` exact runs (more where the open clutch's film is in
+    time, its term exact). :func:`compute_chunk` then builds a case only where a chunk holds that many of its
+    runs (a grid cell that a chunk boundary cuts may leave fewer in one chunk). Both depend on the study and
+    the model alone (the chunk size included), so the table is the same whatever the workers and however
+    the run is interrupted and resumed.
     """
     if study.design.drag_surrogate != "auto":
         return study.design.drag_surrogate == "on"
-    return should_use_surrogate(runs_per_drag_case(study))
+    return runs_per_drag_case(study) >= break_even_uses(model)
 
 
 def _operating_columns(study: Study) -> list[str]:
@@ -244,7 +246,6 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
     thermal_exceeded = np.zeros(n, dtype=bool)  # a thermal limit of the cone material (dctsync.thermal)
     thermal_limit = np.full(n, "", dtype=object)
     bound = np.full(n, np.nan)  # the drag surrogate's stated error [N m]; NaN: the exact drag
-    surrogate = uses_drag_surrogate(study)
     # "auto" builds only for a case that holds enough of this chunk's runs to pay (a grid cell cut by a
     # chunk boundary may leave a few in one chunk); "on" for every case
     auto = study.design.drag_surrogate == "auto"
@@ -298,7 +299,8 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
                                    temperatures)
         drawn = {path: samples[path][rows] for path in drag}
         params = _drag_field_parameters(transmission, model, kinematics, temperatures, drawn) if drag else None
-        group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics, surrogate,
+        group = batch.simulate_cases(transmission, model, P, temperatures, study.rtol, kinematics,
+                                     uses_drag_surrogate(study, model),
                                      break_even_uses(model) if auto else 1, params, tuple(drawn.values()))
         status, initial, code, C, y = group.status, group.initial_speed, group.outcome, group.C, group.y
         bound[rows] = group.drag_surrogate_bound_nm
