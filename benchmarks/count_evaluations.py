@@ -4,7 +4,8 @@ Runs the compiled engine's Python functions (``NUMBA_DISABLE_JIT=1``, set here b
 arithmetic, uncompiled) with counters around the folded net drag and the step's error norm, and prints, for each
 shift and temperature, the drag evaluations by phase and by the function that asked for them (the step, the
 step retaken to an event, the stall scan at phase III's entry and the panels of its quadrature, the peak drag, the
-transitions; a transition counts in the phase it ends), and the steps tried and rejected by phase.
+transitions; a transition counts in the phase it ends), and the steps tried and rejected by phase (a retake is
+not a step tried: its drag evaluations count as "retake").
 
     python benchmarks/count_evaluations.py [--shifts 4-3 3-4 2-1] [--temperatures 0 40] [--output-speed-rpm 1500]
                                            [--steady-film]
@@ -71,24 +72,11 @@ def _where():
     for name in reversed(names):  # else the outermost known function below simulate names the site
         if name in _SITES:
             return phase, _SITES[name]
-        if name == "_step_body":
-            return phase, "retake" if frame.f_lineno >= _retake_line else "step"
+        if name == "_step_body":  # the loop's one step: a step tried, or the step retaken to an event
+            return phase, "retake" if frame.f_locals.get("retaking") else "step"
         if name in ("rhs", "_rhs"):
             return phase, "rhs call"
     return phase, "/".join(reversed(names))
-
-
-def _retake_line_of_simulate():
-    import inspect
-
-    lines, first = inspect.getsourcelines(compiled.simulate)
-    for i, line in enumerate(lines):
-        if "_step_retake(" in line:
-            return first + i
-    return 10**9
-
-
-_retake_line = _retake_line_of_simulate()
 
 
 def count(shift, temperature_c, output_speed_rpm):
