@@ -80,10 +80,13 @@ MAX_PANELS = 2048
 #: Uses of one model from which building its surrogate pays (see :func:`should_use_surrogate`).
 BREAK_EVEN_USES = 8
 #: The same where the open clutch's film is in time and its term stays exact (:func:`break_even_uses`): the
-#: surrogate saves less of a run (``benchmarks/bench_surrogate.py``, 4->3 and 2->1 at -10 and 40 °C, two runs: the
-#: kernel 50-140 µs a run of 220-430 µs, a build 1.1-2.5 ms; 14-42 uses pay a build, 18-23 at 40 °C, whose full
-#: engagements set it as they set BREAK_EVEN_USES).
-BREAK_EVEN_USES_FILM_IN_TIME = 24
+#: surrogate saves less of a run. Measured since the kink retry (``benchmarks/bench_surrogate.py --shifts
+#: 4-3,3-4,2-1 --temperatures=-10,40 --rounds 10``, three runs at load 0.2-3.3): the kernel saves 20-55 µs of
+#: 158-207 µs a run on the 4->3 and 3->4 and 67-82 µs of 284-305 µs on the 2->1, for a build of 1.0-2.5 ms, so
+#: 26-49 uses pay a build of the 4->3 and the 3->4 at 40 °C (30 from the best build and kernels of the three
+#: runs), 16-18 of the 2->1; at -10 °C 22-37 from the best figures (one run's 3->4: 127). The 4->3 and 3->4 at
+#: 40 °C, full engagements, set it as they set BREAK_EVEN_USES.
+BREAK_EVEN_USES_FILM_IN_TIME = 32
 #: CPU time of a build [s]: 2.5-5.5 ms measured (about 1,500-3,400 exact evaluations; the most at -20 °C).
 BUILD_CPU_S = 4e-3
 
