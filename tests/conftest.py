@@ -18,7 +18,8 @@ def reference():
 @pytest.fixture(scope="session")
 def steady_reference():
     """The reference transmission with its open clutches' films steady (``clutches.*.film = "steady"``): the drag
-    is then a function of the target speed alone, which phase III's quadrature and the surrogate need."""
+    is then a function of the target speed alone, which phase III's quadrature needs, and the surrogate covers
+    every term (with the film in time it keeps the open clutch's term exact)."""
     return reference_transmission().with_values({"clutches.*.film": "steady"})
 
 

@@ -42,8 +42,9 @@ def test_events_end_a_step_within_the_event_tolerance_past_the_guard_crossing(ru
 
 
 def test_the_4_3_takes_few_steps_outside_speed_matching(run):
-    """A cost limit, not a time: the trace rows of the 4→3 outside speed matching (a quadrature), one
-    per accepted step and one per event. Measured 40: 34 accepted steps and 6 events."""
+    """A cost limit, not a time: the trace rows of the 4→3 outside speed matching (phase III, stepped by the ODE
+    with the film in time, has its own limit below), one per accepted step and one per event. Measured 40: 34
+    accepted steps and 6 events."""
     *_, phases = run
     assert np.count_nonzero(phases != hybrid.SPEED_MATCHING) <= 44
 
