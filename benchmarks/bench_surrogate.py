@@ -17,7 +17,7 @@ What a surrogate over a study with a continuous temperature would cost (issue 22
 ``--tolerance`` builds with a looser panel tolerance [N m] (the floor a per-row build cannot go below: one panel
 per kink interval), and a break-even below one use is a per-row build that pays within its own run;
 ``--temperature-degree`` prints instead the Chebyshev degree in the temperature over ``--temperature-range``
-that the net drag without the clutch needs at fixed speeds to 1e-12 of its scale (a surrogate over speed and
+that the net drag without the clutch and the mesh needs at fixed speeds to 1e-12 of its scale (a surrogate over speed and
 temperature), or "none" where a kink crosses that speed as the oil warms.
 
     python benchmarks/bench_surrogate.py [--repeats 200] [--rounds 5] [--shifts 4-3,2-1] [--temperatures 40]
@@ -61,11 +61,13 @@ def _events(outcome_c):
 
 
 def temperature_degrees(shift, low_c, high_c, nodes=64):
-    """Chebyshev degree in the temperature over ``[low_c, high_c]`` of the net drag without the open clutch,
-    at fixed target speeds (fractions of the sleeve speed): ``[(fraction, degree or None)]``."""
+    """Chebyshev degree in the temperature over ``[low_c, high_c]`` of the net drag without the open clutch and
+    the mesh (both exact in the surrogate, outside its series), at fixed target speeds (fractions of the sleeve
+    speed): ``[(fraction, degree or None)]``."""
     from numpy.polynomial import chebyshev
 
     from dctsync.clutch_film import corrected_clutch_row
+    from dctsync.drag_table import MESH_TERM
     from dctsync.reflection import RPM, build_drag_model, net_drag_call
     from dctsync.transmission import reference_transmission
 
@@ -81,6 +83,7 @@ def temperature_degrees(shift, low_c, high_c, nodes=64):
         for m in models:
             table = m.table.copy()
             table[corrected_clutch_row(table, n), 0] = 0.0  # (code 0: padding) the clutch stays exact
+            table[n + np.flatnonzero(table[n:, 0] == MESH_TERM), 0] = 0.0  # and so does the mesh
             values.append(net_drag_call(fraction * m.sleeve_speed, 0.0, False, np.nan, m.kind, m.dk, m.dc, table,
                                         m.on_idler, m.target_cone, np.empty(n)))
         c = np.abs(chebyshev.chebfit(x, np.array(values), nodes - 1))
