@@ -114,7 +114,7 @@ def test_the_scalar_paths_give_the_ufuncs_values_bit_for_bit():
 def _command(*args, code_before: str = "") -> subprocess.CompletedProcess:
     """``dctsync ARGS`` as the console script runs it (:func:`dctsync.cli.run`), after ``code_before``."""
     probe = f"import sys\n{code_before}\nsys.argv = ['dctsync', *{list(args)!r}]\nfrom dctsync.cli import run\nrun()\n"
-    return subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-c", probe], check=False, capture_output=True, text=True)
 
 
 def test_the_command_exits_with_mains_code_and_its_whole_output(tmp_path):
@@ -130,6 +130,42 @@ def test_the_command_exits_with_mains_code_and_its_whole_output(tmp_path):
     assert json_module.loads(done.stdout)["outcome"] == "engaged"
     rows = trace.read_text(encoding="utf-8").splitlines()
     assert rows[0].startswith("time_s,") and len(rows) > 50 and len(rows[-1].split(",")) == len(rows[0].split(","))
+
+
+def _teardown_sentinel(path) -> str:
+    """Code that writes ``path`` from a ``__del__`` the interpreter's teardown calls (clearing ``__main__``), and
+    ``os._exit`` skips: whether the command took the normal exit. It keeps what it calls (the teardown clears
+    modules)."""
+    return ("import os\n"
+            "class _Sentinel:\n"
+            f"    def __init__(self): self.fd, self.write = os.open({str(path)!r}, os.O_WRONLY | os.O_CREAT), os.write\n"
+            "    def __del__(self): self.write(self.fd, b'torn down')\n"
+            "_sentinel = _Sentinel()\n")
+
+
+def test_the_command_runs_the_exit_handlers_and_skips_the_teardown(tmp_path):
+    """``run``'s fast exit runs what ``atexit`` holds (logging's and multiprocessing's cleanup among them) before
+    ``os._exit``, and no teardown after it."""
+    handler, teardown = tmp_path / "handler.txt", tmp_path / "teardown.txt"
+    registered = f"import atexit\natexit.register(lambda: open({str(handler)!r}, 'w').write('x'))\n"
+    done = _command("--version", code_before=registered + _teardown_sentinel(teardown))
+    assert done.returncode == 0 and done.stdout.startswith("dctsync ")
+    assert handler.read_text() == "x"
+    assert teardown.read_text() == ""  # created, never written: os._exit
+
+
+def test_the_command_takes_the_normal_exit_while_a_child_process_lives(tmp_path):
+    """A child process still alive when the command returns: the normal exit (multiprocessing's exit handler joins
+    it), the teardown included, and main's exit code."""
+    teardown = tmp_path / "teardown.txt"
+    started = ("import multiprocessing, time\n"
+               "_child = multiprocessing.Process(target=time.sleep, args=(0.5,))\n"
+               "_child.start()\n")
+    done = _command("--version", code_before=_teardown_sentinel(teardown) + started)
+    assert done.returncode == 0 and done.stdout.startswith("dctsync ")
+    assert teardown.read_text() == "torn down"
+    refused = _command("shift", "9-3", code_before=_teardown_sentinel(teardown) + started)
+    assert refused.returncode == 2 and refused.stderr.startswith("error: FROM-TO = 9")
 
 
 def test_the_command_takes_the_normal_exit_while_another_thread_runs(tmp_path):
