@@ -109,8 +109,9 @@ def sweep(study: Study) -> pd.DataFrame:
 def test_a_grid_study_runs_on_the_surrogate_within_its_bound_of_the_exact_sweep(builds):
     auto, off = grid_study(), grid_study(drag_surrogate="off")
     assert runner.runs_per_drag_case(auto) == 12 >= BREAK_EVEN_USES
-    assert all(break_even_uses(shift_model(auto, s)) == BREAK_EVEN_USES and runner.uses_drag_surrogate(auto, shift_model(auto, s))
-               for s in auto.shift_list())
+    for shift in auto.shift_list():
+        model = shift_model(auto, shift)
+        assert break_even_uses(model) == BREAK_EVEN_USES and runner.uses_drag_surrogate(auto, model)
     approximate = sweep(auto)
     # 4 cases of 12 contiguous runs in chunks of 20 (cuts at 20 and 40): a build per case and chunk where the chunk
     # holds at least BREAK_EVEN_USES (8) of its runs; the 4 runs of the second and of the fourth case in chunk 1 are exact

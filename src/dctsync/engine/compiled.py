@@ -233,8 +233,8 @@ def simulate(initial_speed, P, drag_arrays, rtol, atol, record, max_records):
     extension, then located by Newton iterations on the length of a retaken step, so the state at
     the event is a Runge–Kutta solution just past the crossing. A step rejected across a kink of the
     drag known in closed form (:func:`closed_form_kinks`) is retried to end :data:`KINK_MARGIN` of the step
-    past the first kink it crossed (:func:`_past_kink`), the step after it free to grow. Every work array is allocated here,
-    once per run: the step loop allocates nothing and passes no array view.
+    past the first kink it crossed (:func:`_past_kink`), the step after it free to grow. Every work array is
+    allocated here, once per run: the step loop allocates nothing and passes no array view.
     """
     kind, dk, dc, params, on_idler, target_cone = drag_arrays
     scratch = np.empty(kind.shape[0])
