@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from dctsync import design
-from dctsync.design.evaluation import evaluate_rows
+from dctsync.design.evaluation import evaluate_rows, requirement_margins
 from dctsync.shift import RTOL, simulate_shift
 
 from _cli import run_cli
@@ -124,3 +125,36 @@ def test_second_bump_alignments_are_checked_naming_the_entry(capsys, tmp_path, c
     with pytest.raises(ValueError, match=r"second_bump_alignments.1 = 1(\.0)?: must be at least 0 and less than 1"):
         design.size(compliant, ["4-3"], [40.0], design.Requirements(max_second_bump_ratio=50.0,
                                                                     second_bump_alignments=(0.2, 1.0)), FORCE_ONLY)
+
+
+def test_a_run_that_did_not_engage_at_another_alignment_fails_the_second_bump(compliant):
+    # measured (600 N, 4-3, 40 °C): engaged at 0.5 in 25.7 ms, at 0.8 in 33.3 ms; a 30 ms limit times 0.8 out
+    sync = compliant.gear(3).synchroniser
+    design_row = [[600.0, sync.n_cones, sync.mean_cone_diameter_mm, sync.cone_angle_deg, sync.chamfer_angle_deg]]
+    columns = evaluate_rows(compliant, "4-3", 40.0, np.array(design_row), output_speed_rpm=1500.0, drag="model",
+                            time_limit_s=0.03, dog_alignment=0.5, rtol=RTOL["compiled"], second_bump_alignments=ALIGNMENTS)
+    assert columns["outcome"][0] == "engaged" and columns["bump_not_engaged_dog_alignment"][0] == 0.8
+    lenient = design.Requirements(engagement_time_limit_s=1.0, max_dog_peak_contact_force_n=1e6, max_second_bump_ratio=1e3)
+    margins = requirement_margins(columns, lenient, "4-3", (10.0, 50.0))
+    assert margins["engaged"][0] == 0.0
+    assert margins["dog_peak_contact_force"][0] == -np.inf and margins["second_bump_ratio"][0] == -np.inf
+    # every alignment engaged: the same limits pass
+    columns = evaluate_rows(compliant, "4-3", 40.0, np.array(design_row), output_speed_rpm=1500.0, drag="model",
+                            time_limit_s=0.5, dog_alignment=0.5, rtol=RTOL["compiled"], second_bump_alignments=ALIGNMENTS)
+    assert math.isnan(columns["bump_not_engaged_dog_alignment"][0])
+    assert requirement_margins(columns, lenient, "4-3", (10.0, 50.0))["dog_peak_contact_force"][0] > 0.9
+
+
+def test_no_landing_passes_only_where_the_run_engaged():
+    # margin 1 (no bump) where every alignment engaged without a landing; -inf where one did not engage
+    results = {"outcome": np.array(["engaged", "engaged"], dtype=object), "blocking_margin": np.array([2.0, 2.0]),
+               "engagement_time_s": np.array([0.05, 0.05]), "specific_friction_work_j_mm2": np.array([0.01, 0.01]),
+               "mean_friction_power_w_mm2": np.array([0.1, 0.1]),
+               "worst_dog_peak_contact_force_n": np.array([np.nan, np.nan]),
+               "worst_second_bump_ratio": np.array([np.nan, np.nan]),
+               "bump_not_engaged_dog_alignment": np.array([np.nan, 0.2])}
+    requirements = design.Requirements(max_dog_peak_contact_force_n=5000.0)
+    margins = requirement_margins(results, requirements, "4-3", (0.09, 0.45))
+    np.testing.assert_array_equal(margins["dog_peak_contact_force"], [1.0, -np.inf])
+    assert list(design.judge(pd.DataFrame(results), requirements, "4-3", (0.09, 0.45))["failed"]) == \
+        ["", "dog_peak_contact_force"]

@@ -336,8 +336,9 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
     second_bump_alignments : sequence of float
         Dog alignments in [0, 1) at which each design is also engaged for its second bump; with any, the
         columns ``worst_dog_peak_contact_force_n``, ``worst_second_bump_ratio`` (the largest over them; NaN
-        where no alignment lands on a chamfer) and ``worst_bump_dog_alignment`` (where the peak is largest)
-        are added. The other metrics stay those at ``dog_alignment``.
+        where no alignment lands on a chamfer), ``worst_bump_dog_alignment`` (where the peak is largest) and
+        ``bump_not_engaged_dog_alignment`` (the first alignment whose run did not engage, NaN where every one
+        did; the second-bump requirements then fail) are added. The other metrics stay those at ``dog_alignment``.
 
     Returns
     -------
@@ -424,6 +425,9 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
                             *(a[k * n:(k + 1) * n] for a in (runs, status, outcome, C, y)))
               for k in range(1 + len(others))]
     table = blocks[0]
+    # a run at a judged alignment that did not engage has no second bump to judge: the requirement fails there
+    engaged_at = [(status[k * n:(k + 1) * n] == batch.FREE_WHEEL_OK) & (outcome[k * n:(k + 1) * n] == hybrid.ENGAGED)
+                  for k in range(1 + len(others))]
     status, outcome, C = status[:n], outcome[:n], C[:n]
     ran = status == batch.FREE_WHEEL_OK
     columns = {name: designs[:, k] for k, name in enumerate(VARIABLES)}
@@ -445,6 +449,10 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
         alignments = np.array(list(dict.fromkeys(second_bump_alignments)))
         columns["worst_bump_dog_alignment"] = np.where(np.isnan(columns["worst_dog_peak_contact_force_n"]), np.nan,
                                                        alignments[largest])
+        engaged = dict(zip([float(dog_alignment), *others], engaged_at))
+        failed = ~np.array([engaged[a] for a in alignments])
+        columns["bump_not_engaged_dog_alignment"] = np.where(failed.any(axis=0), alignments[np.argmax(failed, axis=0)],
+                                                             np.nan)
     return columns
 
 
@@ -518,8 +526,9 @@ def requirement_margins(results, requirements: Requirements, shift: str, thermal
     """``{requirement: margin}`` of :func:`judge`, for a DataFrame or the dict of columns of :func:`evaluate_rows`.
 
     The second-bump requirements appear only when a limit is given (:meth:`Requirements.bump_limits`); they
-    read the worst over the alignments (``worst_*`` columns), and a design no alignment lands has no bump
-    (margin 1, the limit untouched).
+    read the worst over the alignments (``worst_*`` columns). A design whose run at every alignment engaged
+    and none landed has no bump (margin 1, the limit untouched); one whose run at any alignment did not engage
+    (``bump_not_engaged_dog_alignment`` names the first) fails them (margin -inf).
     """
     def column(name):
         return np.asarray(results[name], dtype=float)
@@ -538,7 +547,8 @@ def requirement_margins(results, requirements: Requirements, shift: str, thermal
     }
     worst = {"dog_peak_contact_force": "worst_dog_peak_contact_force_n", "second_bump_ratio": "worst_second_bump_ratio"}
     for name, bump_limit in requirements.bump_limits().items():
-        margins[name] = np.nan_to_num((bump_limit - column(worst[name])) / bump_limit, nan=1.0)
+        landed_or_none = np.nan_to_num((bump_limit - column(worst[name])) / bump_limit, nan=1.0)
+        margins[name] = np.where(np.isnan(column("bump_not_engaged_dog_alignment")), landed_or_none, -np.inf)
     return margins
 
 

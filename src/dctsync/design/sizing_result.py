@@ -21,6 +21,7 @@ from dctsync.design.evaluation import (
     GEOMETRY,
     REQUIREMENTS,
     RTOL,
+    SECOND_BUMP_REQUIREMENTS,
     Requirements,
     _check_output_speed,
     blocking_friction,
@@ -186,7 +187,10 @@ def _case_table(transmission, sized, problems, chosen, force, requirements, drag
                                    time_limit_s=time_limit_s, dog_alignment=DOG_ALIGNMENT, rtol=RTOL["compiled"],
                                    second_bump_alignments=requirements.judged_alignments())
             failed = first_failed(requirement_margins(weaker, requirements, case.shift, problem.thermal_limits))[0]
-            row["fails_with_less_force"] = failed + (f" ({weaker['outcome'][0]})" if failed == "engaged" else "")
+            unengaged = weaker.get("bump_not_engaged_dog_alignment", [math.nan])[0]
+            row["fails_with_less_force"] = failed + (f" ({weaker['outcome'][0]})" if failed == "engaged" else
+                                                     f" (not engaged at dog alignment {unengaged:g})"
+                                                     if failed in SECOND_BUMP_REQUIREMENTS and math.isfinite(unengaged) else "")
             rows.append(row)
     table = pd.DataFrame(rows)
     if "binding_margin" in table:
@@ -212,15 +216,18 @@ def _worst_bump(sized, case, force, constant, time_limit_s, requirements, result
     alignments = list(dict.fromkeys(requirements.judged_alignments()))
     if not alignments:
         return {}
-    runs = [result.metrics if a == DOG_ALIGNMENT else simulate_shift(
+    results = [result if a == DOG_ALIGNMENT else simulate_shift(
         sized, case.shift, case.temperature_c, case.output_speed_rpm, drag=constant, sleeve_force_n=force, record=False,
-        time_limit_s=time_limit_s, dog_alignment=a).metrics for a in alignments]
+        time_limit_s=time_limit_s, dog_alignment=a) for a in alignments]
+    runs = [r.metrics for r in results]
+    failed = [a for a, r in zip(alignments, results) if r.outcome != "engaged"]
     peaks = np.array([m["dog_peak_contact_force_n"] for m in runs], dtype=float)
     ratios = np.array([m["second_bump_ratio"] for m in runs], dtype=float)
     landed = not np.isnan(peaks).all()
     return {"worst_dog_peak_contact_force_n": float(np.nanmax(peaks)) if landed else math.nan,
             "worst_second_bump_ratio": float(np.nanmax(ratios)) if not np.isnan(ratios).all() else math.nan,
-            "worst_bump_dog_alignment": alignments[int(np.nanargmax(peaks))] if landed else math.nan}
+            "worst_bump_dog_alignment": alignments[int(np.nanargmax(peaks))] if landed else math.nan,
+            "bump_not_engaged_dog_alignment": failed[0] if failed else math.nan}
 
 
 #: Labels of a design point in :func:`feasible_region`: feasible, or the first requirement it fails.
