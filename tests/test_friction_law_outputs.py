@@ -185,3 +185,27 @@ def test_the_sweeps_flag_a_table_law_run_beyond_its_points(reference, tmp_path):
         run(study, tmp_path / f"out_{name}", workers=1, progress=False)
         flags[name] = (bool(load_results(tmp_path / f"out_{name}")["extrapolated"].iloc[0]), alone.extrapolated)
     assert flags == {"short": (True, True), "long": (False, False)}
+
+
+def test_a_law_driven_out_of_its_pressure_range_by_the_ring_contacts_first_bump_says_so(brass, tmp_path):
+    # the settled 4-3 at 40 °C is inside brass's range (above); the compliant ring's first bump presses the cones
+    # with many times the sleeve force (measured by the review: a mean pressure of 59.5 MPa against 0.5-5 MPa)
+    compliant = brass.with_values({f"{SYNC}.ring_contact": "compliant"})
+    result = simulate_shift(compliant, "4-3", 40.0, record=False)
+    sync = compliant.gear(3).synchroniser
+    peak = result.metrics["ring_peak_contact_force_n"]
+    assert peak * cone_friction.pressure_per_newton(sync) > 5e6 > result.metrics["sleeve_force_n"] * \
+        cone_friction.pressure_per_newton(sync)
+    assert _law_notes(result) == [f"cone friction: the brass material law run with mean contact pressure above 5 MPa, "
+                                  f"outside its stated validity (docs/cone-friction.md): the exponentials extrapolate "
+                                  f"(at the ring chamfers' peak force, {peak:.0f} N)"]
+    assert result.extrapolated
+    flags = {}
+    for name, transmission in (("rigid", brass), ("compliant", compliant)):
+        path = tmp_path / f"{name}.toml"
+        transmission.to_toml(path)
+        study = Study.from_dict({"shifts": ["4-3"], "transmission": str(path), "design": {"grid": True, "samples": 1},
+                                 "factors": {"temperature_c": {"values": [40.0]}}})
+        run(study, tmp_path / f"out_{name}", workers=1, progress=False)
+        flags[name] = bool(load_results(tmp_path / f"out_{name}")["extrapolated"].iloc[0])
+    assert flags == {"rigid": False, "compliant": True}

@@ -72,7 +72,7 @@ from dctsync.traces import (  # noqa: F401  (re-exported: these were dctsync.shi
 )
 from dctsync.sections import Actuator
 from dctsync.transmission import Transmission
-from dctsync.validity import friction_law_notes, validity_plan
+from dctsync.validity import friction_law_notes, friction_law_peak_notes, validity_plan
 
 RTOL = {"compiled": 1e-10, "reference": 1e-10}
 MAX_RECORDS = 20_000
@@ -260,11 +260,16 @@ def simulate_shift(transmission: Transmission, shift: str, temperature_c: float 
         if should_use_surrogate(use[1], exact_cpu_s=use[2]):
             use[3] = surrogate_model(model)
     row = _engagement_row(P, C, final_state, int(outcome), *prepared.row_constants)
+    notes = list(prepared.notes)
+    synchroniser = prepared.transmission.gear(prepared.target).synchroniser
+    if synchroniser.cone_friction_law != "constant":  # the law's range also at the ring chamfers' peak (the first bump)
+        notes += friction_law_peak_notes(synchroniser, prepared.temperature_c, prepared.initial_speed,
+                                         P[hybrid.P_SLEEVE_SPEED], P[hybrid.P_FORCE], C[hybrid.C_RING_PEAK_FORCE])
     result = ShiftResult(
         shift=prepared.shift, target_gear=prepared.target, engaged_gear=prepared.engaged,
         temperature_c=prepared.temperature_c, engine=engine, outcome=hybrid.OUTCOMES[int(outcome)],
         reason=hybrid.REASONS[int(C[hybrid.C_REASON])], events=_Deferred(_events, C), metrics=_Deferred(_metrics, row),
-        extrapolation_reasons=list(prepared.notes), thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
+        extrapolation_reasons=notes, thermal_limit=_THERMAL_LIMIT_NAMES[int(row[-1])],
         force_profile=_force_profile_copy(prepared.force_profile), drag_surrogate_bound_nm=bound,
         final_slip_rpm=float(final_state[hybrid.OMEGA] - P[hybrid.P_SLEEVE_SPEED]) / RPM,
         open_clutch=_Deferred(cooling.film_summary, model, transmission, P, C, prepared.initial_speed, final_state,

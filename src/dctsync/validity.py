@@ -256,6 +256,22 @@ def friction_law_notes(synchroniser, temperature_c: float, start_speed: float, s
                               * synchroniser.mean_cone_radius, float(sleeve_force_n) * pressure_per_newton(synchroniser))
 
 
+def friction_law_peak_notes(synchroniser, temperature_c: float, start_speed: float, sleeve_speed: float,
+                            sleeve_force_n: float, ring_peak_force_n: float) -> list[str]:
+    """The notes of :func:`friction_law_notes` at the ring chamfers' peak force [N] that the settled force has not.
+
+    The compliant ring contact's first bump presses the cone with many times the sleeve force (docs/engine.md,
+    "Compliant ring-chamfer contact"), which can drive a law out of its pressure range the settled force is in; each
+    such note names the peak. Empty when the peak is NaN (no phase III) or not above the sleeve force.
+    """
+    if not float(ring_peak_force_n) > float(sleeve_force_n):
+        return []
+    settled = friction_law_notes(synchroniser, temperature_c, start_speed, sleeve_speed, sleeve_force_n)
+    return [f"{note} (at the ring chamfers' peak force, {float(ring_peak_force_n):.0f} N)"
+            for note in friction_law_notes(synchroniser, temperature_c, start_speed, sleeve_speed, ring_peak_force_n)
+            if note not in settled]
+
+
 def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_c, start_speed,
                  cone_friction=None, kinematics=None, params=None) -> np.ndarray:
     """Whether each run (temperature [°C], start speed [rad/s], cone friction, kinematics, element tables) is an
@@ -264,5 +280,5 @@ def extrapolated(transmission: Transmission, model: ShiftDragModel, temperature_
     return np.logical_or.reduce(list(checks.values()))
 
 
-__all__ = ["ValidityPlan", "element_speed_limit", "extrapolated", "friction_law_notes", "validity_checks", "validity_notes",
+__all__ = ["ValidityPlan", "element_speed_limit", "extrapolated", "friction_law_notes", "friction_law_peak_notes", "validity_checks", "validity_notes",
            "validity_plan"]

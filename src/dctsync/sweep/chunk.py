@@ -333,8 +333,13 @@ def compute_chunk(job: Job, index: int) -> pd.DataFrame:
             mu = hybrid.P_MU_FIRST
             speeds = np.abs(initial[ran] - sleeve_speed[ran]) * P[ran, mu + cone_friction.RADIUS]
             pressures = P[ran, hybrid.P_FORCE] * P[ran, mu + cone_friction.PRESSURE_PER_NEWTON]
-            extrapolated_runs[good] |= np.array([bool(cone_friction.law_validity_notes(synchroniser, t, v, p)) for t, v, p
-                                                 in zip(temperatures[ran].tolist(), speeds.tolist(), pressures.tolist())])
+            # and at the ring chamfers' peak force (the compliant contact's first bump; validity.friction_law_peak_notes)
+            peaks = np.fmax(C[ran, hybrid.C_RING_PEAK_FORCE], P[ran, hybrid.P_FORCE]) \
+                * P[ran, mu + cone_friction.PRESSURE_PER_NEWTON]
+            extrapolated_runs[good] |= np.array([bool(cone_friction.law_validity_notes(synchroniser, t, v, p)
+                                                      or cone_friction.law_validity_notes(synchroniser, t, v, peak))
+                                                 for t, v, p, peak in zip(temperatures[ran].tolist(), speeds.tolist(),
+                                                                          pressures.tolist(), peaks.tolist())])
         apex[good] = flags["apex_crossings"]
 
     table = {"sample": samples["sample"], "shift": np.asarray(shifts, dtype=object)[samples["shift"]]}
