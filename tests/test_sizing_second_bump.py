@@ -158,3 +158,22 @@ def test_no_landing_passes_only_where_the_run_engaged():
     np.testing.assert_array_equal(margins["dog_peak_contact_force"], [1.0, -np.inf])
     assert list(design.judge(pd.DataFrame(results), requirements, "4-3", (0.09, 0.45))["failed"]) == \
         ["", "dog_peak_contact_force"]
+
+
+def test_the_default_alignments_are_not_the_gears_worst_and_the_docs_say_so(compliant):
+    # docs/design.md ("Which alignment"): the peak grows towards the gap window's edge (600 N, 50 N/µm: 10.8 kN at 0.8,
+    # 11.6 kN at 0.9, 12.3 kN at 0.0), so the defaults' worst is only the worst of the listed alignments
+    from dctsync.design.evaluation import SECOND_BUMP_ALIGNMENTS
+    from dctsync.design.spec import SizingSpec
+
+    sync = compliant.gear(3).synchroniser
+    row = np.array([[600.0, sync.n_cones, sync.mean_cone_diameter_mm, sync.cone_angle_deg, sync.chamfer_angle_deg]])
+    worst = {}
+    for name, alignments in (("default", SECOND_BUMP_ALIGNMENTS), ("near the edge", (*SECOND_BUMP_ALIGNMENTS, 0.9, 0.0))):
+        columns = evaluate_rows(compliant, "4-3", 40.0, row, output_speed_rpm=1500.0, drag="model", time_limit_s=0.5,
+                                dog_alignment=0.5, rtol=RTOL["compiled"], second_bump_alignments=alignments)
+        worst[name] = (columns["worst_dog_peak_contact_force_n"][0], columns["worst_bump_dog_alignment"][0])
+    assert worst["default"][1] == 0.8 and worst["near the edge"][1] == 0.0
+    assert worst["near the edge"][0] > 1.1 * worst["default"][0]
+    description = SizingSpec.model_json_schema()["$defs"]["SizingRequirements"]["properties"]["second_bump_alignments"]["description"]
+    assert "not of the gear" in description and "near it" in description

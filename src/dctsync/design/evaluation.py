@@ -40,7 +40,8 @@ REQUIREMENTS = ("blocking_margin", "engaged", "engagement_time", "specific_frict
 #: The requirements on the second bump (the compliant dog contact's peak): judged only when a limit is given.
 SECOND_BUMP_REQUIREMENTS = ("dog_peak_contact_force", "second_bump_ratio")
 #: Dog alignments at which the second bump is judged when the caller names none: the tip-on-tip default and
-#: a fall of 0.3 pitch to either side (the peak grows with the fall from the apex to the flank; docs/design.md).
+#: a fall of 0.3 pitch to either side. Not the gear's worst: the peak grows with the fall from the apex up to the
+#: gap window's edge, so a caller after the worst lists alignments near it (docs/design.md).
 SECOND_BUMP_ALIGNMENTS = (0.2, 0.5, 0.8)
 #: Sleeve (output shaft) speed of every shift when the caller names none [rpm] (simulate_shift's default).
 DEFAULT_OUTPUT_SPEED_RPM = 1500.0
@@ -479,7 +480,8 @@ class Requirements:
     ``W / A`` [J/mm²] and the mean specific friction power ``W / (A t_s)`` [W/mm²]. The second bump
     (the compliant dog contact's peak force ``max_dog_peak_contact_force_n`` [N] and its ratio to the
     synchronising force ``max_second_bump_ratio``) is judged, when a limit is given, at the worst of
-    ``second_bump_alignments`` (dog alignments in [0, 1)); a sized synchroniser must have
+    ``second_bump_alignments`` (dog alignments in [0, 1); the worst of these, not of the gear: list alignments
+    near the gap window's edge for that); a sized synchroniser must have
     ``dog_contact = "compliant"`` for it.
     """
 

@@ -80,7 +80,9 @@ class SizingRequirements(_Section):
     second_bump_alignments: list[float] = Field(
         list(SECOND_BUMP_ALIGNMENTS), min_length=1, max_length=MAX_BUMP_ALIGNMENTS, json_schema_extra={"unit": "1"},
         description=f"Dog alignments (each at least 0 and less than 1, 1 to {MAX_BUMP_ALIGNMENTS}) at which the second "
-                    "bump is judged, the worst counting; the other requirements are judged at 0.5 (tip on tip).")
+                    "bump is judged, the worst of them counting (the worst of these, not of the gear: the peak grows towards "
+                    "the gap window's edge, so list alignments near it); the other requirements are judged at 0.5 "
+                    "(tip on tip).")
 
 
 class Bounds(_Section):
