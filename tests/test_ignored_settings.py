@@ -51,3 +51,23 @@ def test_a_study_drawing_an_ignored_field_warns_once_per_field(capsys, tmp_path)
     assert code == 0
     warned = [line for line in err.splitlines() if line.startswith("warning:")]
     assert len(warned) == 1 and warned[0].startswith("warning: gears[gear 3].synchroniser.dog_contact_height_mm = ")
+
+
+def test_second_bump_alignments_without_a_bump_limit_warn_naming_the_field(capsys, tmp_path):
+    from dctsync import design
+
+    message = ("requirements.second_bump_alignments = [0.1, 0.9]: has no effect without a second-bump limit (give "
+               "max_dog_peak_contact_force_n or max_second_bump_ratio to judge the second bump there, or leave it out)")
+    with pytest.warns(IgnoredSettingWarning) as caught:
+        design.Requirements(second_bump_alignments=(0.1, 0.9))
+    assert [str(w.message) for w in caught] == [message]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IgnoredSettingWarning)
+        design.Requirements(second_bump_alignments=(0.1, 0.9), max_second_bump_ratio=20.0)  # used: no warning
+        design.Requirements(second_bump_alignments=[0.2, 0.5, 0.8])  # the default: nothing set
+    spec = tmp_path / "spec.toml"
+    spec.write_text('shifts = ["4-3"]\ntemperatures_c = [40.0]\n[requirements]\nsecond_bump_alignments = [0.1, 0.9]\n'
+                    '[variables.sleeve_force_n]\nlow = 100.0\nhigh = 3000.0\n', encoding="utf-8")
+    code, _, err = run_cli(capsys, "size", spec, "--out", tmp_path / "out")
+    warned = [line for line in err.splitlines() if line.startswith("warning:")]
+    assert code == 0 and warned == [f"warning: {message}"], err

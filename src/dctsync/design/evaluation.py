@@ -10,6 +10,7 @@ too. The search over designs that uses them is :mod:`dctsync.design.sizing`.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,8 @@ from dctsync.reflection import (
 )
 from dctsync.shift import METRIC_NAMES, RTOL, metrics_table
 from dctsync.sweep import batch
-from dctsync.transmission import Transmission
+from dctsync._config import echo
+from dctsync.transmission import IgnoredSettingWarning, Transmission
 
 #: Geometry of the target synchroniser a design may change (fields of ``gears.N.synchroniser``).
 GEOMETRY = ("n_cones", "mean_cone_diameter_mm", "cone_angle_deg", "chamfer_angle_deg")
@@ -494,6 +496,16 @@ class Requirements:
     max_dog_peak_contact_force_n: float | None = None
     max_second_bump_ratio: float | None = None
     second_bump_alignments: tuple = SECOND_BUMP_ALIGNMENTS
+
+    def __post_init__(self):
+        # alignments away from the default without a limit would be silently unused (no extra run is made)
+        # (before any check: a bad value is named where the requirements are checked, not here)
+        given = not isinstance(self.second_bump_alignments, (list, tuple)) or \
+            tuple(self.second_bump_alignments) != SECOND_BUMP_ALIGNMENTS
+        if self.max_dog_peak_contact_force_n is None and self.max_second_bump_ratio is None and given:
+            warnings.warn(f"requirements.second_bump_alignments = {echo(list(self.second_bump_alignments))}: has no effect "
+                          "without a second-bump limit (give max_dog_peak_contact_force_n or max_second_bump_ratio to "
+                          "judge the second bump there, or leave it out)", IgnoredSettingWarning, stacklevel=3)
 
     def time_limit(self, shift: str) -> float:
         return float(self.time_limits_s.get(shift, self.engagement_time_limit_s))
