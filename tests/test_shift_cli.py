@@ -305,3 +305,20 @@ def test_a_whole_number_option_refuses_other_text_with_what_it_allows(capsys, tm
     assert err.startswith(line), err
     assert err.count("\n") == 1 and len(err) < 300, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_ring_contact_row_is_shown_only_for_the_compliant_ring(capsys, tmp_path, reference):
+    # a force table that overshoots carries 1.3 F onto the rigid ring (first_bump_ratio 1.3): still no contact of its own
+    overshoot = {"actuator.force_profile": "table", "actuator.force_table_times_s": [0.0, 0.2],
+                 "actuator.force_table_fractions": [1.3, 1.3]}
+    shown = {}
+    for contact in ("rigid", "compliant"):
+        transmission = reference.with_values({**overshoot, "gears.2.synchroniser.ring_contact": contact})
+        if contact == "rigid":
+            assert simulate_shift(transmission, "4-3", 40.0, record=False).metrics["first_bump_ratio"] > 1.2
+        path = tmp_path / f"{contact}.toml"
+        transmission.to_toml(path)
+        code, out, err = run_cli(capsys, "shift", "4-3", "--transmission", path)
+        assert code == 0, err
+        shown[contact] = "peak ring-chamfer force" in out
+    assert shown == {"rigid": False, "compliant": True}

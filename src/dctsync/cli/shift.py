@@ -295,7 +295,7 @@ def _print_shift(result, synchroniser):
         ("gear speed kick at the dog teeth [rpm]", (("dog_speed_kick_rpm", "+.2f", 1.0),)),
         ("dog-chamfer landings / bounces [-]", (("dog_contact_count", ".0f", 1.0), ("dog_bounce_count", ".0f", 1.0))),
     ]
-    if result.metrics["ring_bounce_count"] > 0.0 or result.metrics["first_bump_ratio"] > 1.0:  # a compliant ring contact
+    if synchroniser.ring_contact == "compliant":  # a rigid ring has no contact force of its own to show
         rows.insert(rows.index(("ring impact energy [J]", (("ring_impact_energy_j", ".3f", 1.0),))) + 1, (
             "peak ring-chamfer force [N] / first-bump ratio [-] / ring bounces [-]",
             (("ring_peak_contact_force_n", ".1f", 1.0), ("first_bump_ratio", ".2f", 1.0),
