@@ -10,6 +10,7 @@ too. The search over designs that uses them is :mod:`dctsync.design.sizing`.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,8 @@ from dctsync.reflection import (
 )
 from dctsync.shift import METRIC_NAMES, RTOL, metrics_table
 from dctsync.sweep import batch
-from dctsync.transmission import Transmission
+from dctsync._config import echo
+from dctsync.transmission import IgnoredSettingWarning, Transmission
 
 #: Geometry of the target synchroniser a design may change (fields of ``gears.N.synchroniser``).
 GEOMETRY = ("n_cones", "mean_cone_diameter_mm", "cone_angle_deg", "chamfer_angle_deg")
@@ -40,7 +42,8 @@ REQUIREMENTS = ("blocking_margin", "engaged", "engagement_time", "specific_frict
 #: The requirements on the second bump (the compliant dog contact's peak): judged only when a limit is given.
 SECOND_BUMP_REQUIREMENTS = ("dog_peak_contact_force", "second_bump_ratio")
 #: Dog alignments at which the second bump is judged when the caller names none: the tip-on-tip default and
-#: a fall of 0.3 pitch to either side (the peak grows with the fall from the apex to the flank; docs/design.md).
+#: a fall of 0.3 pitch to either side. Not the gear's worst: the peak grows with the fall from the apex up to the
+#: gap window's edge, so a caller after the worst lists alignments near it (docs/design.md).
 SECOND_BUMP_ALIGNMENTS = (0.2, 0.5, 0.8)
 #: Sleeve (output shaft) speed of every shift when the caller names none [rpm] (simulate_shift's default).
 DEFAULT_OUTPUT_SPEED_RPM = 1500.0
@@ -336,8 +339,9 @@ def evaluate(transmission: Transmission, shift: str, temperature_c: float, desig
     second_bump_alignments : sequence of float
         Dog alignments in [0, 1) at which each design is also engaged for its second bump; with any, the
         columns ``worst_dog_peak_contact_force_n``, ``worst_second_bump_ratio`` (the largest over them; NaN
-        where no alignment lands on a chamfer) and ``worst_bump_dog_alignment`` (where the peak is largest)
-        are added. The other metrics stay those at ``dog_alignment``.
+        where no alignment lands on a chamfer), ``worst_bump_dog_alignment`` (where the peak is largest) and
+        ``bump_not_engaged_dog_alignment`` (the first alignment whose run did not engage, NaN where every one
+        did; the second-bump requirements then fail) are added. The other metrics stay those at ``dog_alignment``.
 
     Returns
     -------
@@ -424,6 +428,9 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
                             *(a[k * n:(k + 1) * n] for a in (runs, status, outcome, C, y)))
               for k in range(1 + len(others))]
     table = blocks[0]
+    # a run at a judged alignment that did not engage has no second bump to judge: the requirement fails there
+    engaged_at = [(status[k * n:(k + 1) * n] == batch.FREE_WHEEL_OK) & (outcome[k * n:(k + 1) * n] == hybrid.ENGAGED)
+                  for k in range(1 + len(others))]
     status, outcome, C = status[:n], outcome[:n], C[:n]
     ran = status == batch.FREE_WHEEL_OK
     columns = {name: designs[:, k] for k, name in enumerate(VARIABLES)}
@@ -445,6 +452,10 @@ def evaluate_rows(transmission: Transmission, shift: str, temperature_c: float, 
         alignments = np.array(list(dict.fromkeys(second_bump_alignments)))
         columns["worst_bump_dog_alignment"] = np.where(np.isnan(columns["worst_dog_peak_contact_force_n"]), np.nan,
                                                        alignments[largest])
+        engaged = dict(zip([float(dog_alignment), *others], engaged_at))
+        failed = ~np.array([engaged[a] for a in alignments])
+        columns["bump_not_engaged_dog_alignment"] = np.where(failed.any(axis=0), alignments[np.argmax(failed, axis=0)],
+                                                             np.nan)
     return columns
 
 
@@ -471,7 +482,8 @@ class Requirements:
     ``W / A`` [J/mm²] and the mean specific friction power ``W / (A t_s)`` [W/mm²]. The second bump
     (the compliant dog contact's peak force ``max_dog_peak_contact_force_n`` [N] and its ratio to the
     synchronising force ``max_second_bump_ratio``) is judged, when a limit is given, at the worst of
-    ``second_bump_alignments`` (dog alignments in [0, 1)); a sized synchroniser must have
+    ``second_bump_alignments`` (dog alignments in [0, 1); the worst of these, not of the gear: list alignments
+    near the gap window's edge for that); a sized synchroniser must have
     ``dog_contact = "compliant"`` for it.
     """
 
@@ -484,6 +496,16 @@ class Requirements:
     max_dog_peak_contact_force_n: float | None = None
     max_second_bump_ratio: float | None = None
     second_bump_alignments: tuple = SECOND_BUMP_ALIGNMENTS
+
+    def __post_init__(self):
+        # alignments away from the default without a limit would be silently unused (no extra run is made)
+        # (before any check: a bad value is named where the requirements are checked, not here)
+        given = not isinstance(self.second_bump_alignments, (list, tuple)) or \
+            tuple(self.second_bump_alignments) != SECOND_BUMP_ALIGNMENTS
+        if self.max_dog_peak_contact_force_n is None and self.max_second_bump_ratio is None and given:
+            warnings.warn(f"requirements.second_bump_alignments = {echo(list(self.second_bump_alignments))}: has no effect "
+                          "without a second-bump limit (give max_dog_peak_contact_force_n or max_second_bump_ratio to "
+                          "judge the second bump there, or leave it out)", IgnoredSettingWarning, stacklevel=3)
 
     def time_limit(self, shift: str) -> float:
         return float(self.time_limits_s.get(shift, self.engagement_time_limit_s))
@@ -518,8 +540,9 @@ def requirement_margins(results, requirements: Requirements, shift: str, thermal
     """``{requirement: margin}`` of :func:`judge`, for a DataFrame or the dict of columns of :func:`evaluate_rows`.
 
     The second-bump requirements appear only when a limit is given (:meth:`Requirements.bump_limits`); they
-    read the worst over the alignments (``worst_*`` columns), and a design no alignment lands has no bump
-    (margin 1, the limit untouched).
+    read the worst over the alignments (``worst_*`` columns). A design whose run at every alignment engaged
+    and none landed has no bump (margin 1, the limit untouched); one whose run at any alignment did not engage
+    (``bump_not_engaged_dog_alignment`` names the first) fails them (margin -inf).
     """
     def column(name):
         return np.asarray(results[name], dtype=float)
@@ -538,7 +561,8 @@ def requirement_margins(results, requirements: Requirements, shift: str, thermal
     }
     worst = {"dog_peak_contact_force": "worst_dog_peak_contact_force_n", "second_bump_ratio": "worst_second_bump_ratio"}
     for name, bump_limit in requirements.bump_limits().items():
-        margins[name] = np.nan_to_num((bump_limit - column(worst[name])) / bump_limit, nan=1.0)
+        landed_or_none = np.nan_to_num((bump_limit - column(worst[name])) / bump_limit, nan=1.0)
+        margins[name] = np.where(np.isnan(column("bump_not_engaged_dog_alignment")), landed_or_none, -np.inf)
     return margins
 
 
