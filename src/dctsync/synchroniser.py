@@ -190,6 +190,16 @@ TOOTH_PAIR_STIFFNESS_N_M2 = 14.0e9
 STEPS_PER_CONTACT_PERIOD = 100
 
 
+def contact_normal_stiffness(given_n_um, height_mm, teeth):
+    """Normal stiffness of a compliant contact, all teeth together [N/m]: ``given_n_um`` [N/µm] where the file gives
+    it, else :data:`TOOTH_PAIR_STIFFNESS_N_M2` (ISO 6336-1's ``c'``) times the line contact's radial height
+    ``height_mm`` [mm] times the number of teeth. Floats, or arrays of the same length (a sweep's samples)."""
+    if given_n_um is None:
+        return TOOTH_PAIR_STIFFNESS_N_M2 * (height_mm / 1000.0) * teeth
+    return np.full(np.shape(teeth), given_n_um * 1.0e6) if np.ndim(teeth) else given_n_um * 1.0e6
+
+
+
 def restitution_damping_ratio(restitution):
     """Damping ratio ζ of a linear spring-damper contact whose rebound speed is ``restitution`` × the approach speed.
 
@@ -218,10 +228,7 @@ def dog_contact_slots(sync, mass_kg, inertia_kgm2):
         return 0.0, 0.0, 0.0
     mass_kg = _one(check.positive, "mass_kg", mass_kg)
     inertia_kgm2 = _one(check.positive, "inertia_kgm2", inertia_kgm2)
-    if sync.dog_contact_stiffness_n_um is None:
-        normal = TOOTH_PAIR_STIFFNESS_N_M2 * (sync.dog_contact_height_mm / 1000.0) * sync.dog_teeth
-    else:
-        normal = sync.dog_contact_stiffness_n_um * 1.0e6
+    normal = contact_normal_stiffness(sync.dog_contact_stiffness_n_um, sync.dog_contact_height_mm, sync.dog_teeth)
     return _dog_contact_kernel(normal, math.radians(sync.dog_chamfer_angle_deg), sync.dog_chamfer_friction,
                                sync.dog_radius, mass_kg, inertia_kgm2, sync.dog_contact_restitution)
 
@@ -239,10 +246,7 @@ def ring_contact_slots(sync, mass_kg):
     if sync.ring_contact == "rigid":
         return 0.0, 0.0, 0.0
     mass_kg = _one(check.positive, "mass_kg", mass_kg)
-    if sync.ring_contact_stiffness_n_um is None:
-        normal = TOOTH_PAIR_STIFFNESS_N_M2 * (sync.dog_contact_height_mm / 1000.0) * sync.dog_teeth
-    else:
-        normal = sync.ring_contact_stiffness_n_um * 1.0e6
+    normal = contact_normal_stiffness(sync.ring_contact_stiffness_n_um, sync.dog_contact_height_mm, sync.dog_teeth)
     return _dog_contact_kernel(normal, math.radians(sync.chamfer_angle_deg), sync.chamfer_friction,
                                sync.chamfer_radius, mass_kg, math.inf, sync.ring_contact_restitution)
 

@@ -56,7 +56,7 @@ except ImportError:  # pragma: no cover - older reflection: Brent on the whole b
         return free_wheel_root(low, high, kind, dk, dc, params, on_idler, target_cone, scratch)
 from dctsync.shift import shift_parameters
 from dctsync.surrogate import surrogate_bound, surrogate_model
-from dctsync.synchroniser import TOOTH_PAIR_STIFFNESS_N_M2, _dog_contact_kernel
+from dctsync.synchroniser import _dog_contact_kernel, contact_normal_stiffness
 from dctsync.transmission import CLUTCH_OF_SHAFT, Transmission
 
 #: Fluid properties a drag element table reads, in the order of :func:`fluid_properties` columns; the last two
@@ -370,18 +370,16 @@ def parameter_matrix(transmission: Transmission, target: int, sleeve_speed, slee
     P[:, hybrid.P_CLASH_SLIP] = sync("clash_slip_rpm") * RPM
     P[:, hybrid.P_ENGAGE_TRAVEL] = sync("engagement_travel_mm") / 1000.0
     if gear.synchroniser.dog_contact == "compliant":  # its slots per sample (synchroniser.dog_contact_slots)
-        given = gear.synchroniser.dog_contact_stiffness_n_um
-        normal = (TOOTH_PAIR_STIFFNESS_N_M2 * (sync("dog_contact_height_mm") / 1000.0) * sync("dog_teeth")
-                  if given is None else np.full(n, given * 1.0e6))
+        normal = contact_normal_stiffness(gear.synchroniser.dog_contact_stiffness_n_um, sync("dog_contact_height_mm"),
+                                          sync("dog_teeth"))
         mass, restitution = value("actuator", "sleeve_mass_kg"), sync("dog_contact_restitution")
         for i in range(n):
             P[i, hybrid.P_DOG_STIFFNESS], P[i, hybrid.P_DOG_DAMPING], P[i, hybrid.P_DOG_MAX_STEP] = _dog_contact_kernel(
                 float(normal[i]), float(dog_angle[i]), float(dog_friction[i]), float(dog_radius[i]), float(mass[i]),
                 float(P[i, hybrid.P_INERTIA]), float(restitution[i]))
     if gear.synchroniser.ring_contact == "compliant":  # its slots per sample (synchroniser.ring_contact_slots)
-        given = gear.synchroniser.ring_contact_stiffness_n_um
-        normal = (TOOTH_PAIR_STIFFNESS_N_M2 * (sync("dog_contact_height_mm") / 1000.0) * sync("dog_teeth")
-                  if given is None else np.full(n, given * 1.0e6))
+        normal = contact_normal_stiffness(gear.synchroniser.ring_contact_stiffness_n_um, sync("dog_contact_height_mm"),
+                                          sync("dog_teeth"))
         mass, restitution = value("actuator", "sleeve_mass_kg"), sync("ring_contact_restitution")
         for i in range(n):
             P[i, hybrid.P_RING_STIFFNESS], P[i, hybrid.P_RING_DAMPING], P[i, hybrid.P_RING_MAX_STEP] = _dog_contact_kernel(
